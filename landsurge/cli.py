@@ -1,0 +1,89 @@
+"""The ``landsurge`` command line: run, validate, bench."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from .scene import SceneError, load_scene
+
+
+def _fail(message: str) -> None:
+    click.echo(f"error: {message}", err=True)
+    sys.exit(2)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="landsurge")
+def main():
+    """landsurge: landslide impulse waves with a 2D SPH water solver."""
+
+
+@main.command()
+@click.argument("scene_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="result folder (default reports/<scene name>/)")
+@click.option("--dx", "dx_m", type=float, default=None, help="particle spacing in metres (overrides resolution.dx_m)")
+@click.option("--t-end", "t_end_s", type=float, default=None, help="end time in seconds (overrides time.t_end_s)")
+@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE",
+              help="override any scene field by its dotted path, e.g. --set solver.kernel.name=quadratic")
+@click.option("--progress/--no-progress", default=True, help="show a progress bar")
+def run(scene_file, out_dir, dx_m, t_end_s, assignments, progress):
+    """Run SCENE_FILE and write summary.json, timeseries.csv/.xlsx, probe PNGs and VTK snapshots."""
+    overrides = list(assignments)
+    if dx_m is not None:
+        overrides.append(f"resolution.dx_m={dx_m!r}")
+    if t_end_s is not None:
+        overrides.append(f"time.t_end_s={t_end_s!r}")
+    try:
+        scene = load_scene(scene_file, overrides)
+    except SceneError as err:
+        _fail(str(err))
+    from .runner import run_scene
+
+    result = run_scene(scene, out_dir, progress=progress)
+    s = result.summary
+    click.echo(f"{scene.name}: {s['status']}; {s['n_fluid_particles']} fluid + {s['n_wall_particles']} wall particles, "
+               f"{s['n_steps']} steps to t = {s['simulated_time_s']:.4g} s in {s['run_time_s']:.1f} s "
+               f"(+{s['compile_time_s']:.1f} s compile); results in {result.out_dir}")
+    if not result.ok:
+        sys.exit(1)
+
+
+@main.command()
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("reports/validation"),
+              help="report folder (default reports/validation)")
+@click.option("--quick", is_flag=True, help="coarser, shorter runs (the CI set); not the published figures")
+@click.option("--preset", "presets", multiple=True, type=click.Choice(["default", "seed"]), default=("default",),
+              help="solver preset(s) to validate (repeatable)")
+def validate(out_dir, quick, presets):
+    """Run the validation studies and write one report (table + overlay plots)."""
+    from .validate import run_validation
+
+    table = run_validation(out_dir, quick=quick, presets=list(presets))
+    click.echo(table.to_string(index=False))
+    click.echo(f"report: {out_dir / 'validation.md'}")
+    if not table["pass"].all():
+        sys.exit(1)
+
+
+@main.command()
+@click.option("--sizes", default="5000,20000,80000,300000", help="comma-separated fluid particle counts")
+@click.option("--steps", default=200, type=int, help="time steps per size")
+@click.option("--threads", default=None, type=int, help="numba threads (default: all cores)")
+@click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="also write the table as CSV")
+def bench(sizes, steps, threads, out_file):
+    """Dam-break throughput at several particle counts (compile time reported separately)."""
+    from .bench import run_benchmark
+
+    table = run_benchmark([int(s) for s in sizes.split(",") if s], steps=steps, threads=threads)
+    click.echo(table.to_string(index=False))
+    if out_file:
+        table.to_csv(out_file, index=False)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

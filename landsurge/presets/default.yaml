@@ -1,0 +1,15 @@
+# landsurge default solver preset: the combination that best matches the dam-break experiments
+# (see README "Validation").  Every entry can be overridden in a scene's `solver:` block or with
+# `--set solver.<key>=<value>`.
+kernel: {name: wendland_c2, h_over_dx: 2.0}
+lattice: square
+viscosity: {name: artificial, alpha: 0.02, nu_m2s: 1.0e-6}
+# c0 = sqrt(800 g H), twice the paper's sqrt(200 g H): the front of a dam break reaches 2 sqrt(gH), and the
+# paper's c0 lets the wall impact compress the water by 5-8 % (water hammer, d rho/rho ~ v/c0).
+eos: {gamma: 7.0, sound_speed_rule: paper, sound_speed_coefficient: 800.0}
+walls: {name: adami, pressure_clamp: true, slip: no_slip}
+density_diffusion: {name: fourtakas, delta: 0.1}
+density_reinit: {name: none, every_steps: 30}
+xsph: {epsilon: 0.0}
+free_surface: {threshold: 1.5, reset_density: false}
+integrator: {name: symplectic, cfl: 0.2}

@@ -1,0 +1,336 @@
+"""Scene files: YAML -> validated, frozen :class:`Scene`.
+
+A scene describes a tank (or, later, a valley profile), its water, the solver
+choices and the measurements.  Solver choices start from a named preset
+(``landsurge/presets/*.yaml``) and are overridden by the scene's ``solver``
+block and then by ``--set dotted.key=value`` options.  Every error names the
+file, the field and the allowed range, and is raised before any work starts.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Literal, Optional
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+
+class SceneError(ValueError):
+    """Bad scene input: the message names the file, the field and what is allowed."""
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# ----------------------------------------------------------------------------- solver choices
+class KernelConfig(Strict):
+    name: Literal["quadratic", "wendland_c2", "cubic_spline"] = "wendland_c2"
+    h_over_dx: float = Field(1.3, ge=1.0, le=2.5, description="smoothing length over particle spacing")
+
+
+class ViscosityConfig(Strict):
+    name: Literal["artificial", "laminar", "laminar+artificial", "none"] = "artificial"
+    alpha: float = Field(0.02, ge=0.0, le=1.0, description="Monaghan artificial viscosity coefficient")
+    nu_m2s: float = Field(1.0e-6, ge=0.0, le=1.0, description="laminar kinematic viscosity")
+
+
+class EosConfig(Strict):
+    gamma: float = Field(7.0, ge=1.0, le=10.0)
+    sound_speed_rule: Literal["paper", "explicit"] = "paper"
+    sound_speed_coefficient: float = Field(200.0, ge=10.0, le=10000.0,
+                                           description="c0 = sqrt(coefficient * g * H) with rule 'paper'")
+    c0_mps: Optional[float] = Field(None, gt=0.0, le=2000.0, description="explicit sound speed (rule 'explicit')")
+
+    @model_validator(mode="after")
+    def _explicit_needs_c0(self):
+        if self.sound_speed_rule == "explicit" and self.c0_mps is None:
+            raise ValueError("sound_speed_rule 'explicit' needs c0_mps (> 0, <= 2000 m/s)")
+        return self
+
+
+class WallConfig(Strict):
+    name: Literal["adami", "dynamic", "lennard_jones"] = "adami"
+    pressure_clamp: bool = True
+    slip: Literal["free_slip", "no_slip"] = "no_slip"
+    layers: Optional[int] = Field(None, ge=1, le=8, description="wall particle layers (default: enough for 2h)")
+    lj_strength_coefficient: float = Field(5.0, gt=0.0, le=100.0, description="Lennard-Jones D = coefficient * g * H")
+    lj_p1: float = Field(12.0, gt=0.0, le=24.0)
+    lj_p2: float = Field(4.0, gt=0.0, le=24.0)
+
+
+class DiffusionConfig(Strict):
+    name: Literal["none", "molteni", "fourtakas"] = "fourtakas"
+    delta: float = Field(0.1, ge=0.0, le=1.0)
+
+
+class ReinitConfig(Strict):
+    name: Literal["none", "shepard", "mls"] = "none"
+    every_steps: int = Field(30, ge=1, le=100000)
+
+
+class XsphConfig(Strict):
+    epsilon: float = Field(0.0, ge=0.0, le=1.0)
+
+
+class FreeSurfaceConfig(Strict):
+    threshold: float = Field(1.5, gt=0.0, lt=2.0, description="divergence of position below which a particle is at the surface")
+    reset_density: bool = False
+
+
+class IntegratorConfig(Strict):
+    name: Literal["symplectic", "predictor_corrector"] = "symplectic"
+    cfl: float = Field(0.2, gt=0.0, le=0.5)
+    dt_fixed_s: Optional[float] = Field(None, gt=0.0, le=1.0, description="requested step; capped at the stable step")
+    dt_max_s: float = Field(0.01, gt=0.0, le=1.0)
+
+
+class SolverConfig(Strict):
+    kernel: KernelConfig = KernelConfig()
+    lattice: Literal["square", "staggered"] = "square"
+    viscosity: ViscosityConfig = ViscosityConfig()
+    eos: EosConfig = EosConfig()
+    walls: WallConfig = WallConfig()
+    density_diffusion: DiffusionConfig = DiffusionConfig()
+    density_reinit: ReinitConfig = ReinitConfig()
+    xsph: XsphConfig = XsphConfig()
+    free_surface: FreeSurfaceConfig = FreeSurfaceConfig()
+    integrator: IntegratorConfig = IntegratorConfig()
+
+
+# ----------------------------------------------------------------------------- geometry and measurements
+class TankConfig(Strict):
+    length_m: float = Field(gt=0.0, le=10000.0)
+    height_m: float = Field(gt=0.0, le=10000.0)
+    open_top: bool = True
+
+
+class WaterBlock(Strict):
+    x_min_m: float
+    x_max_m: float
+    y_min_m: float = 0.0
+    y_max_m: float
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not self.x_max_m > self.x_min_m:
+            raise ValueError(f"x_max_m ({self.x_max_m}) must be greater than x_min_m ({self.x_min_m})")
+        if not self.y_max_m > self.y_min_m:
+            raise ValueError(f"y_max_m ({self.y_max_m}) must be greater than y_min_m ({self.y_min_m})")
+        return self
+
+
+class WaterConfig(Strict):
+    density_kgm3: float = Field(1000.0, ge=500.0, le=2000.0)
+    blocks: list[WaterBlock] = Field(min_length=1)
+
+
+class ResolutionConfig(Strict):
+    dx_m: float = Field(gt=0.0, le=100.0)
+
+
+class TimeConfig(Strict):
+    t_end_s: float = Field(gt=0.0, le=1.0e5)
+    output_interval_s: float = Field(0.005, gt=0.0, le=100.0, description="probe and energy sampling interval")
+
+
+class ProbeConfig(Strict):
+    name: str = Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$", max_length=40)
+    kind: Literal["pressure", "front", "elevation"]
+    x_m: Optional[float] = None
+    y_m: Optional[float] = None
+
+    @model_validator(mode="after")
+    def _position(self):
+        if self.kind == "pressure" and (self.x_m is None or self.y_m is None):
+            raise ValueError("a pressure probe needs x_m and y_m")
+        if self.kind == "elevation" and self.x_m is None:
+            raise ValueError("an elevation probe needs x_m")
+        return self
+
+    @property
+    def unit(self) -> str:
+        return "Pa" if self.kind == "pressure" else "m"
+
+    @property
+    def column(self) -> str:
+        return f"{self.name}_{self.unit}"
+
+
+class ExperimentConfig(Strict):
+    """Experimental data overlaid on a probe: dataset columns and their dimensionless scaling."""
+
+    probe: str
+    dataset: str
+    time_column: str
+    value_column: str
+    length_scale_m: float = Field(gt=0.0)
+    time_scaling: Literal["t*sqrt(g/L)", "t*sqrt(2g/L)"] = "t*sqrt(g/L)"
+    value_scaling: Literal["p/(rho*g*L)", "x/L"] = "p/(rho*g*L)"
+    where: Optional[dict[str, str]] = None
+    label: str = "experiment"
+
+
+class OutputConfig(Strict):
+    snapshot_interval_s: Optional[float] = Field(None, gt=0.0, description="VTK particle snapshots (None: off)")
+    progress: bool = True
+
+
+class Scene(Strict):
+    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", max_length=80)
+    description: str = ""
+    preset: Literal["default", "seed"] = "default"
+    gravity_mps2: float = Field(9.81, gt=0.0, le=100.0)
+    tank: TankConfig
+    water: WaterConfig
+    resolution: ResolutionConfig
+    time: TimeConfig
+    solver: SolverConfig = SolverConfig()
+    probes: list[ProbeConfig] = []
+    experiments: list[ExperimentConfig] = []
+    output: OutputConfig = OutputConfig()
+
+    @property
+    def water_depth_m(self) -> float:
+        """Largest initial water depth H (used by the sound-speed rule and the Lennard-Jones strength)."""
+        return max(b.y_max_m - b.y_min_m for b in self.water.blocks)
+
+    def sound_speed_mps(self) -> float:
+        eos = self.solver.eos
+        if eos.sound_speed_rule == "explicit":
+            return float(eos.c0_mps)
+        return math.sqrt(eos.sound_speed_coefficient * self.gravity_mps2 * self.water_depth_m)
+
+    def content_hash(self) -> str:
+        """SHA-256 of the resolved scene: identical inputs give identical hashes."""
+        text = json.dumps(self.model_dump(mode="json"), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+# ----------------------------------------------------------------------------- loading
+def load_preset(name: str) -> dict:
+    path = resources.files("landsurge") / "presets" / f"{name}.yaml"
+    if not path.is_file():
+        raise SceneError(f"unknown preset {name!r}; allowed: default, seed")
+    return yaml.safe_load(path.read_text())
+
+
+def deep_merge(base: dict, override: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def parse_assignment(text: str) -> tuple[list[str], object]:
+    """'solver.kernel.name=quadratic' -> (['solver', 'kernel', 'name'], 'quadratic'), value parsed as YAML."""
+    if "=" not in text:
+        raise SceneError(f"--set {text!r}: expected dotted.key=value")
+    key, raw = text.split("=", 1)
+    parts = [p for p in key.strip().split(".") if p]
+    if not parts:
+        raise SceneError(f"--set {text!r}: empty key")
+    return parts, yaml.safe_load(raw) if raw.strip() else None
+
+
+def apply_assignment(data: dict, parts: list[str], value) -> None:
+    node = data
+    for part in parts[:-1]:
+        child = node.get(part)
+        if child is None:
+            child = {}
+            node[part] = child
+        if not isinstance(child, dict):
+            raise SceneError(f"--set {'.'.join(parts)}: {part!r} is not a section")
+        node = child
+    node[parts[-1]] = value
+
+
+def format_validation_error(source: str, err: ValidationError) -> str:
+    lines = [f"{source}: invalid scene"]
+    for item in err.errors():
+        loc = ".".join(str(p) for p in item["loc"]) or "(top level)"
+        msg = item["msg"]
+        if item["type"] == "extra_forbidden":
+            msg = "unknown key"
+        lines.append(f"  field {loc}: {msg} (got {item.get('input')!r})" if item["type"] != "missing"
+                     else f"  field {loc}: required field missing")
+    return "\n".join(lines)
+
+
+def scene_from_dict(data: dict, source: str = "<scene>", overrides: Optional[list[str]] = None) -> Scene:
+    """Validate a scene mapping (preset merged, then ``overrides``) and check its geometry."""
+    if not isinstance(data, dict):
+        raise SceneError(f"{source}: a scene must be a mapping of keys to values")
+    data = copy.deepcopy(data)
+    for text in overrides or []:
+        parts, value = parse_assignment(text)
+        apply_assignment(data, parts, value)
+    preset_name = data.get("preset", "default")
+    if preset_name not in ("default", "seed"):
+        raise SceneError(f"{source}: field preset: {preset_name!r} is not one of: default, seed")
+    solver = data.get("solver") or {}
+    if not isinstance(solver, dict):
+        raise SceneError(f"{source}: field solver: must be a mapping")
+    data["solver"] = deep_merge(load_preset(preset_name), solver)
+    try:
+        scene = Scene.model_validate(data)
+    except ValidationError as err:
+        raise SceneError(format_validation_error(source, err)) from None
+    check_geometry(scene, source)
+    return scene
+
+
+def load_scene(path, overrides: Optional[list[str]] = None) -> Scene:
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"{path}: scene file not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise SceneError(f"{path}: not valid YAML: {err}") from None
+    return scene_from_dict(data, str(path), overrides)
+
+
+def check_geometry(scene: Scene, source: str) -> None:
+    """Water inside the tank, probes inside, and a spacing fine enough for every water block."""
+    tank = scene.tank
+    dx = scene.resolution.dx_m
+    for k, block in enumerate(scene.water.blocks):
+        where = f"{source}: field water.blocks.{k}"
+        if block.x_min_m < 0.0 or block.x_max_m > tank.length_m + 1e-12:
+            raise SceneError(f"{where}: x range [{block.x_min_m}, {block.x_max_m}] m lies outside the tank "
+                             f"(allowed 0 <= x_min_m < x_max_m <= tank.length_m = {tank.length_m})")
+        if block.y_min_m < 0.0 or block.y_max_m > tank.height_m + 1e-12:
+            raise SceneError(f"{where}: y range [{block.y_min_m}, {block.y_max_m}] m lies outside the tank "
+                             f"(allowed 0 <= y_min_m < y_max_m <= tank.height_m = {tank.height_m})")
+        thinnest = min(block.x_max_m - block.x_min_m, block.y_max_m - block.y_min_m)
+        if thinnest < 4.0 * dx:
+            raise SceneError(f"{source}: field resolution.dx_m: {dx} m is too coarse for water block {k} "
+                             f"({thinnest:g} m thin); allowed dx_m <= {thinnest / 4.0:g} m (at least 4 particles across)")
+    if scene.time.output_interval_s > scene.time.t_end_s:
+        raise SceneError(f"{source}: field time.output_interval_s: {scene.time.output_interval_s} s exceeds "
+                         f"time.t_end_s = {scene.time.t_end_s} s (allowed 0 < output_interval_s <= t_end_s)")
+    names = set()
+    for k, probe in enumerate(scene.probes):
+        if probe.name in names:
+            raise SceneError(f"{source}: field probes.{k}.name: duplicate probe name {probe.name!r}")
+        names.add(probe.name)
+        if probe.x_m is not None and not (0.0 <= probe.x_m <= tank.length_m):
+            raise SceneError(f"{source}: field probes.{k}.x_m: {probe.x_m} m outside the tank "
+                             f"(allowed 0 to {tank.length_m} m)")
+        if probe.y_m is not None and not (0.0 <= probe.y_m <= tank.height_m):
+            raise SceneError(f"{source}: field probes.{k}.y_m: {probe.y_m} m outside the tank "
+                             f"(allowed 0 to {tank.height_m} m)")
+    for k, exp in enumerate(scene.experiments):
+        if exp.probe not in names:
+            raise SceneError(f"{source}: field experiments.{k}.probe: no probe named {exp.probe!r} "
+                             f"(probes: {', '.join(sorted(names)) or 'none'})")

@@ -1,0 +1,206 @@
+"""A simulation: a scene's water model with its clock, probes, diagnostics and writers.
+
+The model (:class:`~landsurge.sph.solver.WaterSolver`) knows nothing of files.  This module runs it in
+compiled chunks between output times, samples the probes and the energy, writes VTK snapshots on their
+schedule, shows progress, and always leaves timeseries.csv/.xlsx, summary.json and the probe plots,
+also when the run stops early.
+"""
+from __future__ import annotations
+
+import math
+import platform
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .output.files import write_summary_json, write_timeseries
+from .scene import Scene
+from .sph import layout as L
+from .sph.diagnostics import max_fluid_speed, probe_pressure, surface_elevation, total_energy, water_front
+from .sph.engine import S_DT_CAPPED_STEPS, S_DT_MAX_SEEN, S_DT_MIN
+from .sph.scheme import build_scheme
+from .sph.solver import WaterSolver
+from .tank import build_tank_particles
+
+# a pressure probe is wet when sum_f V_f W >= this (about 1 inside the fluid, 0.5 on a wall face)
+WET_KERNEL_SUM = 0.1
+
+
+@dataclass
+class RunResult:
+    out_dir: Path
+    summary: dict
+    columns: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.summary.get("status") == "ok"
+
+
+class Simulation:
+    """Builds the particles and the scheme of a scene and runs them to the end time."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.dx = scene.resolution.dx_m
+        self.c0 = scene.sound_speed_mps()
+        self.particles = build_tank_particles(scene, self.dx, self.c0)
+        self.params, self.options, self.h = build_scheme(
+            scene.solver, dx=self.dx, spacing=self.particles.spacing, rho0=scene.water.density_kgm3,
+            c0=self.c0, gravity=scene.gravity_mps2, water_depth=scene.water_depth_m, domain=self.particles.domain)
+        p = self.particles
+        self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options)
+        self.n_fluid = p.n_fluid
+        self.n_wall = p.n_wall
+
+    # ------------------------------------------------------------------ measurements
+    def sample_probes(self) -> dict:
+        s = self.solver
+        sp = self.particles.spacing
+        values = {}
+        for probe in self.scene.probes:
+            if probe.kind == "pressure":
+                v = probe_pressure(s.fields, s.kind, probe.x_m, probe.y_m, self.h, self.options[L.O_KERNEL],
+                                   self.params[L.P_KERNEL_NORM], self.params[L.P_GX], self.params[L.P_GY],
+                                   WET_KERNEL_SUM)
+            elif probe.kind == "front":
+                x0 = probe.x_m if probe.x_m is not None else 0.0
+                v = water_front(s.fields, s.kind, x0, 0.0, 4.0 * sp, 3.0 * sp) + 0.5 * sp
+            else:
+                top = surface_elevation(s.fields, s.kind, probe.x_m, 2.0 * sp)
+                v = top + 0.5 * sp if np.isfinite(top) else np.nan
+            values[probe.column] = float(v)
+        return values
+
+    def energy(self) -> float:
+        p = self.params
+        k, pot, el = total_energy(self.solver.fields, self.solver.kind, p[L.P_GX], p[L.P_GY], p[L.P_RHO0],
+                                  p[L.P_B], p[L.P_GAMMA])
+        return k + pot + el
+
+    # ------------------------------------------------------------------ running
+    def run(self, out_dir, *, progress: bool | None = None, snapshots: bool = True) -> RunResult:
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        scene = self.scene
+        s = self.solver
+        compile_time = s.compile()
+        t_end = scene.time.t_end_s
+        interval = scene.time.output_interval_s
+        columns = {"time_s": []}
+        for probe in scene.probes:
+            columns[probe.column] = []
+        energy_series, mass_series = [], []
+        vtk = None
+        next_snapshot = math.inf
+        if snapshots and scene.output.snapshot_interval_s:
+            from .output.vtk import VtkSeriesWriter
+            vtk = VtkSeriesWriter(out_dir)
+            next_snapshot = 0.0
+        show = scene.output.progress if progress is None else progress
+        bar = _progress_bar(t_end, show, scene.name)
+        e0 = self.energy()
+        status = "ok"
+        run_time = 0.0
+        try:
+            k = 0
+            while True:
+                self._record(columns, energy_series)
+                if vtk is not None and s.time_s >= next_snapshot - 1e-12:
+                    self._snapshot(vtk)
+                    next_snapshot += scene.output.snapshot_interval_s
+                if s.time_s >= t_end - 1e-12 or s.status_code != L.STATUS_RUNNING:
+                    break
+                k += 1
+                target = min(k * interval, t_end)
+                start = time.perf_counter()
+                steps = s.advance(target)
+                elapsed = time.perf_counter() - start
+                run_time += elapsed
+                if bar is not None:
+                    bar.update(s.time_s - bar.n)
+                    bar.set_postfix_str(f"step {s.n_steps} dt {s.dt_s:.2e}s "
+                                        f"{steps * self.n_fluid / max(elapsed, 1e-9) / 1e6:.2f}M particle-steps/s")
+                if steps == 0 and s.status_code == L.STATUS_RUNNING:
+                    break
+        except KeyboardInterrupt:
+            status = f"interrupted at step {s.n_steps}, t = {s.time_s:.6g} s"
+        finally:
+            if bar is not None:
+                bar.close()
+        if s.status_code != L.STATUS_RUNNING:
+            status = (f"diverged at step {s.n_steps}, t = {s.time_s:.6g} s: check '{L.STATUS_NAMES[s.status_code]}' "
+                      f"failed (particle {s.status_particle})")
+        arrays = {name: np.asarray(v, dtype=float) for name, v in columns.items()}
+        energy = np.asarray(energy_series)
+        summary = self._summary(status, run_time, compile_time, energy, e0)
+        write_timeseries(out_dir, arrays)
+        write_summary_json(out_dir / "summary.json", summary)
+        return RunResult(out_dir=out_dir, summary=summary, columns=arrays)
+
+    def _record(self, columns, energy_series):
+        columns["time_s"].append(self.solver.time_s)
+        for name, value in self.sample_probes().items():
+            columns[name].append(value)
+        energy_series.append(self.energy())
+
+    def _snapshot(self, vtk):
+        s = self.solver
+        keep = s.kind != L.REMOVED
+        f = s.fields
+        speed = np.hypot(f[L.F_VX, keep], f[L.F_VY, keep])
+        vtk.write(s.time_s, f[L.F_X, keep], f[L.F_Y, keep], {
+            "velocity": np.stack([f[L.F_VX, keep], f[L.F_VY, keep]], axis=1),
+            "speed": speed, "pressure": f[L.F_P, keep], "density": f[L.F_RHO, keep],
+            "kind": s.kind[keep], "id": s.pid[keep],
+            "free_surface": (s.rates[L.R_DIV_R, keep] < self.scene.solver.free_surface.threshold)
+            & (s.kind[keep] == L.FLUID),
+        })
+
+    def _summary(self, status, run_time, compile_time, energy, e0):
+        s = self.solver
+        n_final = s.count(L.FLUID)
+        rise = float(np.max(energy / e0 - 1.0)) if energy.size and e0 != 0 else float("nan")
+        steps = s.n_steps
+        return {
+            "scene": self.scene.name,
+            "status": status,
+            "n_fluid_particles": self.n_fluid,
+            "n_wall_particles": self.n_wall,
+            "n_steps": steps,
+            "simulated_time_s": s.time_s,
+            "run_time_s": run_time,
+            "compile_time_s": compile_time,
+            "particle_steps_per_s": steps * self.n_fluid / run_time if run_time > 0 else None,
+            "fluid_particles_removed": s.n_removed,
+            "fluid_particles_final": n_final,
+            "fluid_particles_accounted": n_final + s.n_removed == self.n_fluid,
+            "max_density_error": s.max_density_error,
+            "energy_rise": rise,
+            "energy_initial_J_per_m": e0,
+            "energy_final_J_per_m": float(energy[-1]) if energy.size else None,
+            "final_max_speed_mps": float(max_fluid_speed(s.fields, s.kind)),
+            "dx_m": self.dx,
+            "h_m": self.h,
+            "c0_mps": self.c0,
+            "dt_min_s": float(s.scalars[S_DT_MIN]),
+            "dt_max_s": float(s.scalars[S_DT_MAX_SEEN]),
+            "dt_capped_steps": int(s.scalars[S_DT_CAPPED_STEPS]),
+            "water_depth_over_dx": self.scene.water_depth_m / self.dx,
+            "preset": self.scene.preset,
+            "solver": self.scene.solver.model_dump(mode="json"),
+            "scene_hash": self.scene.content_hash(),
+            "landsurge_version": __version__,
+            "machine": platform.platform(),
+        }
+
+
+def _progress_bar(total, show, name):
+    if not show:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=total, desc=name, unit="s sim", bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s "
+                "[{elapsed}<{remaining}] {postfix}", leave=True)

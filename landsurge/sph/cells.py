@@ -1,0 +1,141 @@
+"""Cell-linked-list neighbour search (Monaghan & Lattanzio 1985; Dominguez et al. 2011, Int. J. Numer. Meth. Fluids 67).
+
+Particles are binned into square cells of side >= 2h on a fixed grid and
+counting-sorted by cell, so that the particles of one cell, and of a row of
+three neighbouring cells, are contiguous in memory.  A neighbour query then
+scans three contiguous ranges: O(N) per step.  The module knows nothing of physics.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .layout import REMOVED
+
+
+@njit(cache=True)
+def cell_of(x, y, xmin, ymin, cell_size, ncx, ncy):
+    """Cell coordinates (cx, cy) of a point; (-1, -1) outside the grid."""
+    cx = int(np.floor((x - xmin) / cell_size))
+    cy = int(np.floor((y - ymin) / cell_size))
+    if cx < 0 or cy < 0 or cx >= ncx or cy >= ncy:
+        return -1, -1
+    return cx, cy
+
+
+@njit(cache=True)
+def sort_by_cell(x, y, kind, xmin, ymin, cell_size, ncx, ncy, order, cell_start, cell_end):
+    """Counting sort of particles by cell index (row-major); REMOVED particles go last.
+
+    Fills ``order`` (new position k holds old particle order[k]) and the
+    ``cell_start``/``cell_end`` ranges in the new order; returns the number of
+    particles kept (inside the grid and not removed).
+    """
+    n = x.shape[0]
+    ncell = ncx * ncy
+    counts = np.zeros(ncell + 1, dtype=np.int64)
+    cell_index = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        c = ncell
+        if kind[i] != REMOVED:
+            cx, cy = cell_of(x[i], y[i], xmin, ymin, cell_size, ncx, ncy)
+            if cx >= 0:
+                c = cy * ncx + cx
+        cell_index[i] = c
+        counts[c] += 1
+    offset = 0
+    for c in range(ncell + 1):
+        cnt = counts[c]
+        counts[c] = offset
+        if c < ncell:
+            cell_start[c] = offset
+            cell_end[c] = offset + cnt
+        offset += cnt
+    for i in range(n):
+        c = cell_index[i]
+        order[counts[c]] = i
+        counts[c] += 1
+    return cell_end[ncell - 1]
+
+
+@njit(cache=True, parallel=True)
+def permute_rows(array2d, order, n_rows, scratch):
+    """Reorder the first ``n_rows`` rows of a [rows, n] array in place: a[:, k] <- a[:, order[k]]."""
+    n = order.shape[0]
+    for k in prange(n):
+        src = order[k]
+        for r in range(n_rows):
+            scratch[r, k] = array2d[r, src]
+    for k in prange(n):
+        for r in range(n_rows):
+            array2d[r, k] = scratch[r, k]
+
+
+@njit(cache=True, parallel=True)
+def permute_ints(values, order, scratch):
+    """Reorder an int array in place: v[k] <- v[order[k]]."""
+    n = order.shape[0]
+    for k in prange(n):
+        scratch[k] = values[order[k]]
+    for k in prange(n):
+        values[k] = scratch[k]
+
+
+@njit(cache=True)
+def neighbour_ranges(x, y, xmin, ymin, cell_size, ncx, ncy, cell_start, cell_end, ranges):
+    """Fill ranges[3, 2] with the contiguous particle index ranges of the 3x3 cells around (x, y).
+
+    Returns the number of valid rows (0 when the point is outside the grid).
+    """
+    cx, cy = cell_of(x, y, xmin, ymin, cell_size, ncx, ncy)
+    if cx < 0:
+        return 0
+    lo = max(cx - 1, 0)
+    hi = min(cx + 1, ncx - 1)
+    m = 0
+    for row in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
+        ranges[m, 0] = cell_start[row * ncx + lo]
+        ranges[m, 1] = cell_end[row * ncx + hi]
+        m += 1
+    return m
+
+
+@njit(cache=True)
+def count_neighbours_cells(x, y, n_active, radius, xmin, ymin, cell_size, ncx, ncy, cell_start, cell_end):
+    """Number of particles within ``radius`` (excluding self) for each sorted particle, via the cells."""
+    out = np.zeros(n_active, dtype=np.int64)
+    ranges = np.empty((3, 2), dtype=np.int64)
+    r2max = radius * radius
+    for i in range(n_active):
+        m = neighbour_ranges(x[i], y[i], xmin, ymin, cell_size, ncx, ncy, cell_start, cell_end, ranges)
+        for row in range(m):
+            for j in range(ranges[row, 0], ranges[row, 1]):
+                if j != i:
+                    dx = x[i] - x[j]
+                    dy = y[i] - y[j]
+                    if dx * dx + dy * dy < r2max:
+                        out[i] += 1
+    return out
+
+
+class CellGrid:
+    """A fixed grid of square cells covering the domain; owns the sort buffers."""
+
+    def __init__(self, xmin, ymin, xmax, ymax, cell_size, n_particles):
+        if cell_size <= 0:
+            raise ValueError("cell size must be positive")
+        self.xmin, self.ymin = float(xmin), float(ymin)
+        self.cell_size = float(cell_size)
+        self.ncx = max(1, int(np.ceil((xmax - xmin) / cell_size)))
+        self.ncy = max(1, int(np.ceil((ymax - ymin) / cell_size)))
+        self.xmax = self.xmin + self.ncx * self.cell_size
+        self.ymax = self.ymin + self.ncy * self.cell_size
+        self.cell_start = np.zeros(self.ncx * self.ncy, dtype=np.int64)
+        self.cell_end = np.zeros(self.ncx * self.ncy, dtype=np.int64)
+        self.order = np.arange(n_particles, dtype=np.int64)
+
+    def sort(self, x, y, kind):
+        """Bin and sort; returns (order, n_active)."""
+        n_active = sort_by_cell(x, y, kind, self.xmin, self.ymin, self.cell_size, self.ncx, self.ncy,
+                                self.order, self.cell_start, self.cell_end)
+        return self.order, n_active

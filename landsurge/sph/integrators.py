@@ -1,0 +1,121 @@
+"""Two-stage time integrators (compiled stage updates) and their registry.
+
+Both schemes evaluate the rates twice per step: at t^n and at t^(n+1/2).
+
+* ``predictor_corrector`` (Monaghan 1989, J. Comput. Phys. 82; SPHysics, Gomez-Gesteira et al. 2010, eqs. 21-23):
+  phi^(n+1/2) = phi^n + dt/2 R(phi^n); corrected phi^(n+1/2) = phi^n + dt/2 R(phi^(n+1/2));
+  phi^(n+1) = 2 phi^(n+1/2) - phi^n.
+* ``symplectic`` (Leimkuhler et al. 1996; DualSPHysics, Dominguez et al. 2022, Comp. Part. Mech. 9, eqs. 29-30):
+  r^(n+1/2) = r^n + dt/2 v^n, v^(n+1/2) = v^n + dt/2 a^n; v^(n+1) = v^n + dt a^(n+1/2),
+  r^(n+1) = r^(n+1/2) + dt/2 v^(n+1), rho^(n+1) = rho^n (2 - eps)/(2 + eps), eps = -(drho/rho)^(n+1/2) dt.
+
+Fluid particles move with v + eps_xsph * XSPH.  Wall particles of moving bodies (body >= 1) are
+advected kinematically with their prescribed velocity; dynamic-boundary walls integrate their
+density and keep rho >= rho0 (Crespo et al. 2007).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from numba import njit, prange
+
+from .layout import (
+    F_RHO, F_RHO0, F_VX, F_VX0, F_VY, F_VY0, F_X, F_X0, F_Y, F_Y0, FLUID,
+    INTEGRATOR_PREDICTOR_CORRECTOR, INTEGRATOR_SYMPLECTIC, O_INTEGRATOR, O_WALL, P_RHO0,
+    P_XSPH_EPS, R_AX, R_AY, R_DRHO, R_XSPH_X, R_XSPH_Y, WALL, WALL_DYNAMIC,
+)
+
+
+@dataclass(frozen=True)
+class IntegratorSpec:
+    name: str
+    integrator_id: int
+    order: int
+    reference: str
+
+
+INTEGRATORS: dict[str, IntegratorSpec] = {
+    "predictor_corrector": IntegratorSpec(
+        "predictor_corrector", INTEGRATOR_PREDICTOR_CORRECTOR, 2,
+        "Monaghan (1989) J. Comput. Phys. 82; Gomez-Gesteira et al. (2010) J. Hydraul. Res. 48 sup1, eqs. 21-23"),
+    "symplectic": IntegratorSpec(
+        "symplectic", INTEGRATOR_SYMPLECTIC, 2,
+        "Leimkuhler, Reich & Skeel (1996); Dominguez et al. (2022) Comp. Part. Mech. 9, eqs. 29-30"),
+}
+
+
+@njit(cache=True, parallel=True)
+def save_start_of_step(fields, n_active):
+    """Copy x, y, v, rho into the start-of-step rows."""
+    for i in prange(n_active):
+        fields[F_X0, i] = fields[F_X, i]
+        fields[F_Y0, i] = fields[F_Y, i]
+        fields[F_VX0, i] = fields[F_VX, i]
+        fields[F_VY0, i] = fields[F_VY, i]
+        fields[F_RHO0, i] = fields[F_RHO, i]
+
+
+@njit(cache=True, parallel=True)
+def predictor_stage(fields, kind, body, rates, n_active, dt, params, options):
+    """Half step from t^n with the rates at t^n (same for both schemes)."""
+    half = 0.5 * dt
+    eps = params[P_XSPH_EPS]
+    dynamic_walls = options[O_WALL] == WALL_DYNAMIC
+    rho_floor = params[P_RHO0]
+    for i in prange(n_active):
+        if kind[i] == FLUID:
+            fields[F_X, i] = fields[F_X0, i] + half * (fields[F_VX0, i] + eps * rates[R_XSPH_X, i])
+            fields[F_Y, i] = fields[F_Y0, i] + half * (fields[F_VY0, i] + eps * rates[R_XSPH_Y, i])
+            fields[F_VX, i] = fields[F_VX0, i] + half * rates[R_AX, i]
+            fields[F_VY, i] = fields[F_VY0, i] + half * rates[R_AY, i]
+            fields[F_RHO, i] = fields[F_RHO0, i] + half * rates[R_DRHO, i]
+        elif kind[i] == WALL:
+            if body[i] > 0:
+                fields[F_X, i] = fields[F_X0, i] + half * fields[F_VX0, i]
+                fields[F_Y, i] = fields[F_Y0, i] + half * fields[F_VY0, i]
+            if dynamic_walls:
+                fields[F_RHO, i] = max(fields[F_RHO0, i] + half * rates[R_DRHO, i], rho_floor)
+
+
+@njit(cache=True, parallel=True)
+def corrector_stage(fields, kind, body, rates, n_active, dt, params, options):
+    """Full step with the rates at t^(n+1/2)."""
+    half = 0.5 * dt
+    eps = params[P_XSPH_EPS]
+    symplectic = options[O_INTEGRATOR] == INTEGRATOR_SYMPLECTIC
+    dynamic_walls = options[O_WALL] == WALL_DYNAMIC
+    rho_floor = params[P_RHO0]
+    for i in prange(n_active):
+        drho = rates[R_DRHO, i]
+        if kind[i] == FLUID:
+            vx_new = fields[F_VX0, i] + dt * rates[R_AX, i]
+            vy_new = fields[F_VY0, i] + dt * rates[R_AY, i]
+            if symplectic:
+                fields[F_X, i] = fields[F_X, i] + half * (vx_new + eps * rates[R_XSPH_X, i])
+                fields[F_Y, i] = fields[F_Y, i] + half * (vy_new + eps * rates[R_XSPH_Y, i])
+                ratio = -drho / fields[F_RHO, i] * dt
+                fields[F_RHO, i] = fields[F_RHO0, i] * (2.0 - ratio) / (2.0 + ratio)
+            else:
+                fields[F_X, i] = fields[F_X0, i] + dt * (fields[F_VX, i] + eps * rates[R_XSPH_X, i])
+                fields[F_Y, i] = fields[F_Y0, i] + dt * (fields[F_VY, i] + eps * rates[R_XSPH_Y, i])
+                fields[F_RHO, i] = fields[F_RHO0, i] + dt * drho
+            fields[F_VX, i] = vx_new
+            fields[F_VY, i] = vy_new
+        elif kind[i] == WALL:
+            if body[i] > 0:
+                fields[F_X, i] = fields[F_X0, i] + dt * fields[F_VX0, i]
+                fields[F_Y, i] = fields[F_Y0, i] + dt * fields[F_VY0, i]
+            if dynamic_walls:
+                if symplectic:
+                    ratio = -drho / fields[F_RHO, i] * dt
+                    rho_new = fields[F_RHO0, i] * (2.0 - ratio) / (2.0 + ratio)
+                else:
+                    rho_new = fields[F_RHO0, i] + dt * drho
+                fields[F_RHO, i] = max(rho_new, rho_floor)
+
+
+def integrator_spec(name: str) -> IntegratorSpec:
+    try:
+        return INTEGRATORS[name]
+    except KeyError:
+        raise ValueError(f"unknown integrator {name!r}; allowed: {', '.join(INTEGRATORS)}") from None

@@ -1,0 +1,128 @@
+"""Index constants shared by the compiled SPH code.
+
+Particle state lives in a few arrays (structure of arrays) so that compiled
+kernels take arrays and floats only:
+
+* ``fields``: float64[N_FIELDS, n]: one row per particle field.
+* ``kind``: int64[n]: FLUID, WALL or REMOVED.
+* ``body``: int64[n]: 0 for fixed walls and fluid, b >= 1 for the particles of moving wall b.
+* ``pid``: int64[n]: the particle's permanent id (particles are re-sorted by cell every step).
+* ``params``: float64[N_PARAMS]: scalars of the scheme; ``options``: int64[N_OPTIONS]: its choices.
+
+Module-level integers are compile-time constants for numba.
+"""
+
+# particle kinds
+FLUID = 0
+WALL = 1
+REMOVED = 2
+
+# rows of the per-particle float field array
+F_X = 0
+F_Y = 1
+F_VX = 2
+F_VY = 3
+F_RHO = 4
+F_MASS = 5
+F_AXW = 6  # prescribed acceleration of a wall particle (Adami et al. 2012 eq. 27)
+F_AYW = 7
+F_X0 = 8  # start-of-step copies used by the two-stage integrators
+F_Y0 = 9
+F_VX0 = 10
+F_VY0 = 11
+F_RHO0 = 12
+F_P = 13  # pressure from the equation of state (Adami walls: extrapolated)
+N_FIELDS = 14
+# fields carried when particles are re-sorted (the start-of-step copies are not needed across steps)
+N_SORTED_FIELDS = 8
+
+# rows of the per-particle rate array
+R_DRHO = 0
+R_AX = 1
+R_AY = 2
+R_XSPH_X = 3
+R_XSPH_Y = 4
+R_DIV_R = 5  # divergence of position, ~2 inside the fluid in 2D, lower at a free surface
+R_VISC_DT = 6  # max_j |h v_ij . r_ij / (r^2 + eta^2)| (Monaghan & Kos 1999 time-step condition)
+R_NEIGHBOURS = 7
+N_RATES = 8
+
+# params: scalars
+P_H = 0
+P_KERNEL_NORM = 1  # alpha_D = c / h^2
+P_RHO0 = 2
+P_C0 = 3
+P_B = 4
+P_GAMMA = 5
+P_GX = 6
+P_GY = 7
+P_ALPHA = 8  # Monaghan artificial viscosity
+P_NU = 9  # laminar kinematic viscosity
+P_DELTA = 10  # density diffusion coefficient
+P_ETA2 = 11  # 0.01 h^2
+P_LJ_D = 12  # Lennard-Jones strength D (m^2/s^2)
+P_LJ_R0 = 13  # Lennard-Jones cut-off distance
+P_XSPH_EPS = 14
+P_CFL = 15
+P_DT_FIXED = 16  # > 0: requested fixed step (capped at the stability limit)
+P_FREE_SURFACE_DIV = 17  # divergence-of-position threshold for free-surface particles
+P_CELL = 18  # cell size
+P_XMIN = 19  # cell grid origin and extent = domain in which particles are kept
+P_YMIN = 20
+P_XMAX = 21
+P_YMAX = 22
+P_DX = 23
+P_LJ_P1 = 24
+P_LJ_P2 = 25
+P_DT_MAX = 26
+P_RHO_MIN_FACTOR = 27  # density clamp for wall particles (dynamic boundary: rho >= rho0)
+N_PARAMS = 28
+
+# options: integer choices
+O_KERNEL = 0
+O_VISCOSITY = 1
+O_WALL = 2
+O_DIFFUSION = 3
+O_REINIT = 4
+O_REINIT_EVERY = 5
+O_INTEGRATOR = 6
+O_NCX = 7
+O_NCY = 8
+O_FREE_SURFACE_RESET = 9
+O_XSPH = 10
+O_WALL_PRESSURE_CLAMP = 11
+O_WALL_NO_SLIP = 12  # 1: viscous terms act between fluid and wall particles (no-slip); 0: free slip
+N_OPTIONS = 13
+
+# option values
+VISC_NONE = 0
+VISC_ARTIFICIAL = 1
+VISC_LAMINAR = 2
+VISC_LAMINAR_ARTIFICIAL = 3
+
+WALL_DYNAMIC = 0
+WALL_ADAMI = 1
+WALL_LENNARD_JONES = 2
+
+DIFF_NONE = 0
+DIFF_MOLTENI = 1
+DIFF_FOURTAKAS = 2
+
+REINIT_NONE = 0
+REINIT_SHEPARD = 1
+REINIT_MLS = 2
+
+INTEGRATOR_PREDICTOR_CORRECTOR = 0
+INTEGRATOR_SYMPLECTIC = 1
+
+# status codes returned by the compiled time loop
+STATUS_RUNNING = 0
+STATUS_NONFINITE = 1
+STATUS_DENSITY = 2
+STATUS_DT_COLLAPSE = 3
+STATUS_NAMES = {
+    STATUS_RUNNING: "ok",
+    STATUS_NONFINITE: "non-finite position, velocity or density",
+    STATUS_DENSITY: "density out of range (|rho/rho0 - 1| > 0.5)",
+    STATUS_DT_COLLAPSE: "time step collapsed below 1e-6 of its initial value",
+}

@@ -1,0 +1,274 @@
+"""Compiled SPH rate equations: equation of state, wall pressure, continuity and momentum.
+
+Every function takes arrays and floats only.  Particles are sorted by cell
+(see :mod:`landsurge.sph.cells`), so a neighbour loop scans three contiguous
+index ranges.  All loops are parallel over particles (gather form: each
+particle sums over its neighbours, no write conflicts).
+
+Sign conventions: r_ij = r_i - r_j, v_ij = v_i - v_j, grad_i W_ij = F_ij r_ij with
+F_ij = (1/r) dW/dr <= 0.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from .kernels import kernel_shape, kernel_shape_derivative
+from .layout import (
+    DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_MASS, F_P, F_RHO, F_VX, F_VY, F_X, F_Y, FLUID,
+    O_DIFFUSION, O_KERNEL, O_NCX, O_NCY, O_VISCOSITY, O_WALL, O_WALL_NO_SLIP, O_WALL_PRESSURE_CLAMP, O_XSPH,
+    P_ALPHA, P_B, P_C0, P_CELL, P_DELTA, P_ETA2, P_GAMMA, P_GX, P_GY, P_H, P_KERNEL_NORM,
+    P_LJ_D, P_LJ_P1, P_LJ_P2, P_LJ_R0, P_NU, P_RHO0, P_XMIN, P_YMIN,
+    R_AX, R_AY, R_DIV_R, R_DRHO, R_NEIGHBOURS, R_VISC_DT, R_XSPH_X, R_XSPH_Y,
+    VISC_ARTIFICIAL, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL, WALL, WALL_ADAMI, WALL_DYNAMIC,
+    WALL_LENNARD_JONES,
+)
+
+
+@njit(cache=True, inline="always")
+def tait_pressure(rho, rho0, b_coeff, gamma):
+    """Tait equation of state p = B((rho/rho0)^gamma - 1) (Batchelor 1967; Monaghan 1994 J. Comput. Phys. 110, eq. 3.3)."""
+    ratio = rho / rho0
+    if gamma == 7.0:
+        r2 = ratio * ratio
+        r4 = r2 * r2
+        return b_coeff * (r4 * r2 * ratio - 1.0)
+    return b_coeff * (ratio ** gamma - 1.0)
+
+
+@njit(cache=True, inline="always")
+def tait_density(p, rho0, b_coeff, gamma):
+    """Inverse of the Tait equation: rho = rho0 (p/B + 1)^(1/gamma), for p > -B."""
+    base = p / b_coeff + 1.0
+    if base < 1e-6:
+        base = 1e-6
+    return rho0 * base ** (1.0 / gamma)
+
+
+@njit(cache=True, inline="always")
+def cell_rows(x, y, params, options):
+    """Cell coordinates (cx, cy) of a point on the solver's grid; -1 outside."""
+    cell = params[P_CELL]
+    cx = int(math.floor((x - params[P_XMIN]) / cell))
+    cy = int(math.floor((y - params[P_YMIN]) / cell))
+    if cx < 0 or cy < 0 or cx >= options[O_NCX] or cy >= options[O_NCY]:
+        return -1, -1
+    return cx, cy
+
+
+@njit(cache=True, parallel=True)
+def compute_pressure(fields, kind, n_active, params):
+    """Pressure of every fluid and wall particle from its density (Tait)."""
+    rho0 = params[P_RHO0]
+    b_coeff = params[P_B]
+    gamma = params[P_GAMMA]
+    for i in prange(n_active):
+        fields[F_P, i] = tait_pressure(fields[F_RHO, i], rho0, b_coeff, gamma)
+
+
+@njit(cache=True, parallel=True)
+def adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, options):
+    """Dummy-wall pressure extrapolated from the fluid (Adami, Hu & Adams 2012, J. Comput. Phys. 231, eq. 27).
+
+    p_w = [sum_f p_f W_wf + (g - a_w) . sum_f rho_f r_wf W_wf] / sum_f W_wf, and rho_w from the
+    inverse equation of state.  Wall particles without fluid neighbours get p = 0.  With the
+    clamp option p_w >= 0, which keeps the free surface from sticking to walls.
+    """
+    h = params[P_H]
+    inv_h = 1.0 / h
+    support2 = 4.0 * h * h
+    kernel_id = options[O_KERNEL]
+    ncx = options[O_NCX]
+    ncy = options[O_NCY]
+    clamp = options[O_WALL_PRESSURE_CLAMP] != 0
+    for i in prange(n_active):
+        if kind[i] != WALL:
+            continue
+        xi = fields[F_X, i]
+        yi = fields[F_Y, i]
+        cx, cy = cell_rows(xi, yi, params, options)
+        sum_w = 0.0
+        sum_p = 0.0
+        sum_rx = 0.0
+        sum_ry = 0.0
+        if cx >= 0:
+            lo = max(cx - 1, 0)
+            hi = min(cx + 1, ncx - 1)
+            for row in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
+                for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
+                    if kind[j] != FLUID:
+                        continue
+                    dx = xi - fields[F_X, j]
+                    dy = yi - fields[F_Y, j]
+                    r2 = dx * dx + dy * dy
+                    if r2 >= support2:
+                        continue
+                    w = kernel_shape(math.sqrt(r2) * inv_h, kernel_id)
+                    sum_w += w
+                    sum_p += fields[F_P, j] * w
+                    rho_w = fields[F_RHO, j] * w
+                    sum_rx += rho_w * dx
+                    sum_ry += rho_w * dy
+        p_wall = 0.0
+        if sum_w > 1e-12:
+            gx = params[P_GX] - fields[F_AXW, i]
+            gy = params[P_GY] - fields[F_AYW, i]
+            p_wall = (sum_p + gx * sum_rx + gy * sum_ry) / sum_w
+        if clamp and p_wall < 0.0:
+            p_wall = 0.0
+        fields[F_P, i] = p_wall
+        fields[F_RHO, i] = tait_density(p_wall, params[P_RHO0], params[P_B], params[P_GAMMA])
+
+
+@njit(cache=True, parallel=True)
+def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options, rates):
+    """Density and velocity rates of all particles (Gomez-Gesteira et al. 2010, J. Hydraul. Res. 48 sup1, eqs. 1-2).
+
+    Fluid particle i:
+      continuity       d rho_i/dt = sum_j m_j v_ij . grad_i W_ij                 (Monaghan 1992, eq. 2.9)
+      momentum         d v_i/dt = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad_i W_ij + g
+      artificial visc. Pi_ij = -alpha c0 mu_ij / rho_ij, mu_ij = h v_ij.r_ij/(r^2 + eta^2), v_ij.r_ij < 0
+                                                                                   (Monaghan 1992, eq. 4.2)
+      laminar visc.    + sum_j m_j 4 nu r_ij.grad_i W_ij / ((rho_i + rho_j)(r^2 + eta^2)) v_ij
+                                                                                   (Lo & Shao 2002, eq. 9; Morris et al. 1997)
+      delta-SPH        + delta h c0 sum_j 2 (rho_i - rho_j - rho^H_ij) r_ij.grad_i W_ij/(r^2+eta^2) m_j/rho_j
+                       (Molteni & Colagrossi 2009, eq. 8; rho^H_ij = rho0 g.r_ij / c0^2, the first-order form of
+                       Fourtakas et al. 2019, Comput. Fluids 190, eq. 13; fluid pairs only)
+      Lennard-Jones    + D ((r0/r)^p1 - (r0/r)^p2) r_ij / r^2 for wall j within r0 (Monaghan 1994, eq. 4.6)
+      XSPH             eps sum_j m_j/rho_ij (v_j - v_i) W_ij                     (Monaghan 1989, eq. 2.6)
+    Viscous terms act between fluid and walls only with the no-slip option (free slip otherwise).
+    Wall particle i: the same momentum sum over fluid neighbours only (the fluid force on the wall per
+    unit wall mass, for read-back) and, for dynamic walls, continuity (Crespo et al. 2007, CMC 5).
+    Also the divergence of position (free-surface detection, Lee et al. 2008 J. Comput. Phys. 227) and the
+    viscous time-step term (Monaghan & Kos 1999).
+    """
+    h = params[P_H]
+    inv_h = 1.0 / h
+    support2 = 4.0 * h * h
+    w_norm = params[P_KERNEL_NORM]
+    grad_norm = w_norm * inv_h
+    c0 = params[P_C0]
+    alpha = params[P_ALPHA]
+    nu = params[P_NU]
+    eta2 = params[P_ETA2]
+    delta_hc0 = params[P_DELTA] * h * c0
+    rho_h_coeff = params[P_RHO0] / (c0 * c0)
+    gx = params[P_GX]
+    gy = params[P_GY]
+    lj_d = params[P_LJ_D]
+    lj_r0 = params[P_LJ_R0]
+    lj_p1 = params[P_LJ_P1]
+    lj_p2 = params[P_LJ_P2]
+    kernel_id = options[O_KERNEL]
+    visc = options[O_VISCOSITY]
+    use_artificial = visc == VISC_ARTIFICIAL or visc == VISC_LAMINAR_ARTIFICIAL
+    use_laminar = visc == VISC_LAMINAR or visc == VISC_LAMINAR_ARTIFICIAL
+    wall_model = options[O_WALL]
+    lennard_jones = wall_model == WALL_LENNARD_JONES
+    diffusion = options[O_DIFFUSION]
+    hydrostatic_diffusion = diffusion == DIFF_FOURTAKAS
+    use_xsph = options[O_XSPH] != 0
+    no_slip = options[O_WALL_NO_SLIP] != 0
+    ncx = options[O_NCX]
+    ncy = options[O_NCY]
+    for i in prange(n_active):
+        ki = kind[i]
+        xi = fields[F_X, i]
+        yi = fields[F_Y, i]
+        vxi = fields[F_VX, i]
+        vyi = fields[F_VY, i]
+        rhoi = fields[F_RHO, i]
+        mi = fields[F_MASS, i]
+        pri = fields[F_P, i] / (rhoi * rhoi)
+        drho = 0.0
+        ax = 0.0
+        ay = 0.0
+        xsph_x = 0.0
+        xsph_y = 0.0
+        div_r = 0.0
+        visc_dt = 0.0
+        n_neigh = 0
+        cx, cy = cell_rows(xi, yi, params, options)
+        if cx >= 0:
+            lo = max(cx - 1, 0)
+            hi = min(cx + 1, ncx - 1)
+            for row in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
+                for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
+                    dx = xi - fields[F_X, j]
+                    dy = yi - fields[F_Y, j]
+                    r2 = dx * dx + dy * dy
+                    if r2 >= support2 or j == i or r2 < 1e-24:
+                        continue
+                    kj = kind[j]
+                    if ki == WALL and kj != FLUID:
+                        continue
+                    r = math.sqrt(r2)
+                    if lennard_jones and (ki == WALL or kj == WALL):
+                        if r < lj_r0:
+                            s = lj_r0 / r
+                            f = lj_d * (s ** lj_p1 - s ** lj_p2) / r2
+                            if ki == WALL:
+                                f *= fields[F_MASS, j] / mi
+                            ax += f * dx
+                            ay += f * dy
+                        continue
+                    q = r * inv_h
+                    grad = grad_norm * kernel_shape_derivative(q, kernel_id) / r
+                    mj = fields[F_MASS, j]
+                    rhoj = fields[F_RHO, j]
+                    dvx = vxi - fields[F_VX, j]
+                    dvy = vyi - fields[F_VY, j]
+                    vdotr = dvx * dx + dvy * dy
+                    drho += mj * vdotr * grad
+                    pij = pri + fields[F_P, j] / (rhoj * rhoj)
+                    mu_term = h * vdotr / (r2 + eta2)
+                    viscous_pair = kj == FLUID and ki == FLUID or no_slip
+                    if use_artificial and vdotr < 0.0 and viscous_pair:
+                        pij -= alpha * c0 * mu_term * 2.0 / (rhoi + rhoj)
+                    ax -= mj * pij * grad * dx
+                    ay -= mj * pij * grad * dy
+                    if use_laminar and viscous_pair:
+                        lam = mj * 4.0 * nu * grad * r2 / ((rhoi + rhoj) * (r2 + eta2))
+                        ax += lam * dvx
+                        ay += lam * dvy
+                    if ki == FLUID:
+                        abs_mu = abs(mu_term)
+                        if abs_mu > visc_dt:
+                            visc_dt = abs_mu
+                        vol_j = mj / rhoj
+                        div_r -= vol_j * grad * r2
+                        n_neigh += 1
+                        if kj == FLUID:
+                            if diffusion != DIFF_NONE:
+                                psi = rhoi - rhoj
+                                if hydrostatic_diffusion:
+                                    psi -= rho_h_coeff * (gx * dx + gy * dy)
+                                drho += delta_hc0 * 2.0 * psi * grad * r2 / (r2 + eta2) * vol_j
+                            if use_xsph:
+                                w = w_norm * kernel_shape(q, kernel_id)
+                                coef = mj * 2.0 / (rhoi + rhoj) * w
+                                xsph_x -= coef * dvx
+                                xsph_y -= coef * dvy
+        if ki == FLUID:
+            ax += gx
+            ay += gy
+        elif wall_model != WALL_DYNAMIC:
+            drho = 0.0
+        rates[R_DRHO, i] = drho
+        rates[R_AX, i] = ax
+        rates[R_AY, i] = ay
+        rates[R_XSPH_X, i] = xsph_x
+        rates[R_XSPH_Y, i] = xsph_y
+        rates[R_DIV_R, i] = div_r
+        rates[R_VISC_DT, i] = visc_dt
+        rates[R_NEIGHBOURS, i] = n_neigh
+
+
+@njit(cache=True)
+def evaluate(fields, kind, n_active, cell_start, cell_end, params, options, rates):
+    """One full rate evaluation: pressures, wall pressures (Adami), rates."""
+    compute_pressure(fields, kind, n_active, params)
+    if options[O_WALL] == WALL_ADAMI:
+        adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, options)
+    compute_rates(fields, kind, n_active, cell_start, cell_end, params, options, rates)

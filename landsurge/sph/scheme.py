@@ -1,0 +1,88 @@
+"""Turn named solver choices into the compiled code's ``params``/``options`` arrays, once, before the loop."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import layout as L
+from .integrators import integrator_spec
+from .kernels import kernel_spec
+
+VISCOSITY_IDS = {"none": L.VISC_NONE, "artificial": L.VISC_ARTIFICIAL, "laminar": L.VISC_LAMINAR,
+                 "laminar+artificial": L.VISC_LAMINAR_ARTIFICIAL}
+WALL_IDS = {"dynamic": L.WALL_DYNAMIC, "adami": L.WALL_ADAMI, "lennard_jones": L.WALL_LENNARD_JONES}
+DIFFUSION_IDS = {"none": L.DIFF_NONE, "molteni": L.DIFF_MOLTENI, "fourtakas": L.DIFF_FOURTAKAS}
+REINIT_IDS = {"none": L.REINIT_NONE, "shepard": L.REINIT_SHEPARD, "mls": L.REINIT_MLS}
+
+# cells are wider than the 2h support so that one sort per step stays valid for both stages
+# (particles move at most 0.1 h per step, see engine.stable_time_step)
+CELL_OVER_H = 2.25
+
+
+@dataclass(frozen=True)
+class Domain:
+    """Where particles are kept (outside: removed as leaving through an open boundary)."""
+
+    xmin: float
+    ymin: float
+    xmax: float
+    ymax: float
+
+
+def build_scheme(solver, *, dx: float, spacing: float, rho0: float, c0: float, gravity: float,
+                 water_depth: float, domain: Domain):
+    """Return (params, options, h) for a :class:`~landsurge.scene.SolverConfig`.
+
+    ``dx`` is the lattice parameter d0 (h = h_over_dx * d0); ``spacing`` the distance from a wall face to
+    the first fluid row times two (the Lennard-Jones cut-off r0).
+    """
+    kspec = kernel_spec(solver.kernel.name)
+    h = solver.kernel.h_over_dx * dx
+    gamma = solver.eos.gamma
+    params = np.zeros(L.N_PARAMS)
+    params[L.P_H] = h
+    params[L.P_KERNEL_NORM] = kspec.normalisation / (h * h)
+    params[L.P_RHO0] = rho0
+    params[L.P_C0] = c0
+    params[L.P_B] = rho0 * c0 * c0 / gamma
+    params[L.P_GAMMA] = gamma
+    params[L.P_GX] = 0.0
+    params[L.P_GY] = -gravity
+    params[L.P_ALPHA] = solver.viscosity.alpha
+    params[L.P_NU] = solver.viscosity.nu_m2s
+    params[L.P_DELTA] = solver.density_diffusion.delta
+    params[L.P_ETA2] = 0.01 * h * h
+    params[L.P_LJ_D] = solver.walls.lj_strength_coefficient * gravity * water_depth
+    params[L.P_LJ_R0] = spacing
+    params[L.P_LJ_P1] = solver.walls.lj_p1
+    params[L.P_LJ_P2] = solver.walls.lj_p2
+    params[L.P_XSPH_EPS] = solver.xsph.epsilon
+    params[L.P_CFL] = solver.integrator.cfl
+    params[L.P_DT_FIXED] = solver.integrator.dt_fixed_s or 0.0
+    params[L.P_DT_MAX] = solver.integrator.dt_max_s
+    params[L.P_FREE_SURFACE_DIV] = solver.free_surface.threshold
+    params[L.P_CELL] = CELL_OVER_H * h
+    params[L.P_XMIN] = domain.xmin
+    params[L.P_YMIN] = domain.ymin
+    params[L.P_XMAX] = domain.xmax
+    params[L.P_YMAX] = domain.ymax
+    params[L.P_DX] = dx
+
+    options = np.zeros(L.N_OPTIONS, dtype=np.int64)
+    options[L.O_KERNEL] = kspec.kernel_id
+    options[L.O_VISCOSITY] = VISCOSITY_IDS[solver.viscosity.name]
+    options[L.O_WALL] = WALL_IDS[solver.walls.name]
+    options[L.O_DIFFUSION] = DIFFUSION_IDS[solver.density_diffusion.name]
+    options[L.O_REINIT] = REINIT_IDS[solver.density_reinit.name]
+    options[L.O_REINIT_EVERY] = solver.density_reinit.every_steps
+    options[L.O_INTEGRATOR] = integrator_spec(solver.integrator.name).integrator_id
+    options[L.O_FREE_SURFACE_RESET] = int(solver.free_surface.reset_density)
+    options[L.O_XSPH] = int(solver.xsph.epsilon > 0.0)
+    options[L.O_WALL_PRESSURE_CLAMP] = int(solver.walls.pressure_clamp)
+    options[L.O_WALL_NO_SLIP] = int(solver.walls.slip == "no_slip")
+    ncx = int(np.ceil((domain.xmax - domain.xmin) / params[L.P_CELL]))
+    ncy = int(np.ceil((domain.ymax - domain.ymin) / params[L.P_CELL]))
+    options[L.O_NCX] = max(ncx, 1)
+    options[L.O_NCY] = max(ncy, 1)
+    return params, options, h

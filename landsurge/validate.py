@@ -1,0 +1,208 @@
+"""Validation against the dam-break experiments and the still tank: measures, tolerances, one report.
+
+Each measure is computed from a run's result files (timeseries.csv, summary.json) by a function
+here, so the tests and ``landsurge validate`` use the same definitions.  Tolerances are the issue's
+and are not loosened; the report states the value reached.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .output.files import atomic_write_text, read_timeseries
+from .scene import load_scene
+from .validation_data import experiment_series
+
+STUDIES_DIR = Path(__file__).resolve().parent.parent / "studies"
+H_ZHOU = 0.6
+A_MARTIN_MOYCE = 0.05715
+
+
+@dataclass(frozen=True)
+class Measure:
+    study: str
+    name: str
+    value: float
+    experiment: float
+    error: float
+    tolerance: str
+    passed: bool
+
+    def row(self) -> dict:
+        return {"study": self.study, "measure": self.name, "value": self.value, "experiment": self.experiment,
+                "error": self.error, "tolerance": self.tolerance, "pass": bool(self.passed)}
+
+
+def study_path(name: str) -> Path:
+    """A shipped study (studies/NAME.yaml in a checkout, or the packaged copy)."""
+    local = STUDIES_DIR / f"{name}.yaml"
+    if local.is_file():
+        return local
+    from importlib import resources
+    return Path(str(resources.files("landsurge") / "studies" / f"{name}.yaml"))
+
+
+# ----------------------------------------------------------------------------- dam break (Zhou / Buchner)
+def p1_onset(frame: pd.DataFrame, depth=H_ZHOU, g=9.81, rho=1000.0, threshold=0.1) -> float:
+    """First t sqrt(g/H) at which P1 exceeds threshold * rho g H (NaN if never)."""
+    t = frame["time_s"].to_numpy() * math.sqrt(g / depth)
+    p = frame["P1_Pa"].to_numpy() / (rho * g * depth)
+    above = np.flatnonzero(p > threshold)
+    return float(t[above[0]]) if above.size else float("nan")
+
+
+def window_mean(t, v, lo, hi) -> float:
+    """Time-average of a sampled curve over [lo, hi] (trapezoidal, on the samples inside)."""
+    t = np.asarray(t, float)
+    v = np.asarray(v, float)
+    grid = np.linspace(lo, hi, 401)
+    return float(np.mean(np.interp(grid, t, v)))
+
+
+def p1_plateau(frame: pd.DataFrame, depth=H_ZHOU, g=9.81, rho=1000.0, lo=3.3, hi=5.2) -> tuple[float, float]:
+    """(simulated, experimental) mean of P1/(rho g H) over t sqrt(g/H) in [lo, hi]."""
+    t = frame["time_s"].to_numpy() * math.sqrt(g / depth)
+    p = frame["P1_Pa"].to_numpy() / (rho * g * depth)
+    te, pe = experiment_series("buchner_2002_pressure_P1.csv", "t_sqrt_g_over_H", "p_over_rho_g_H")
+    return window_mean(t, p, lo, hi), window_mean(te, pe, lo, hi)
+
+
+def front_at(frame: pd.DataFrame, time_s: float) -> float:
+    return float(np.interp(time_s, frame["time_s"].to_numpy(), frame["front_m"].to_numpy()))
+
+
+def zhou_measures(frame: pd.DataFrame, study="dam_break_zhou") -> list[Measure]:
+    onset = p1_onset(frame)
+    plateau, plateau_exp = p1_plateau(frame)
+    front = front_at(frame, 0.5)
+    rel = plateau / plateau_exp - 1.0
+    return [
+        Measure(study, "P1 onset t*sqrt(g/H) (P1 > 0.1 rho g H)", onset, 2.475, onset - 2.475,
+                "2.35 to 2.65", 2.35 <= onset <= 2.65),
+        Measure(study, "P1 mean over t*sqrt(g/H) 3.3-5.2 [p/(rho g H)]", plateau, plateau_exp, rel,
+                "within 15 %", abs(rel) <= 0.15),
+        Measure(study, "front at t = 0.5 s [m]", front, 2.70, front - 2.70, "2.70 +- 0.15 m", abs(front - 2.70) <= 0.15),
+    ]
+
+
+# ----------------------------------------------------------------------------- Martin & Moyce
+def martin_moyce_deviation(frame: pd.DataFrame, a=A_MARTIN_MOYCE, g=9.81, lo=0.8, hi=3.0) -> float:
+    """Mean relative deviation |Z_sph - Z_exp| / Z_exp over the Table 2 points with T in [lo, hi]."""
+    te, ze = experiment_series("martin_moyce_1952_front_n2sq2_table2.csv", "T_front", "Z")
+    keep = (te >= lo) & (te <= hi)
+    t = frame["time_s"].to_numpy() * math.sqrt(2.0 * g / a)
+    z = frame["front_m"].to_numpy() / a
+    z_sph = np.interp(te[keep], t, z)
+    return float(np.mean(np.abs(z_sph - ze[keep]) / ze[keep]))
+
+
+def martin_moyce_measures(frame: pd.DataFrame, study="dam_break_martin_moyce") -> list[Measure]:
+    mrd = martin_moyce_deviation(frame)
+    return [Measure(study, "front mean relative deviation, T = 0.8-3.0 (Table 2)", mrd, 0.0, mrd, "<= 10 %",
+                    mrd <= 0.10)]
+
+
+# ----------------------------------------------------------------------------- still tank
+def still_tank_measures(frame: pd.DataFrame, summary: dict, depth=1.0, g=9.81, rho=1000.0,
+                        study="still_tank") -> list[Measure]:
+    """Bottom pressure (mean of the last 0.1 s, removing acoustic ringing) and the final max speed."""
+    t = frame["time_s"].to_numpy()
+    p = frame["bottom_Pa"].to_numpy()
+    last = t >= t[-1] - 0.1
+    p_end = float(np.mean(p[last]))
+    rel = p_end / (rho * g * depth) - 1.0
+    vmax = summary["final_max_speed_mps"]
+    limit = 0.01 * math.sqrt(g * depth)
+    return [
+        Measure(study, "bottom pressure / (rho g H), last 0.1 s", p_end / (rho * g * depth), 1.0, rel,
+                "within 2 %", abs(rel) <= 0.02),
+        Measure(study, "max speed at the end / sqrt(gH)", vmax / math.sqrt(g * depth), 0.0, vmax / math.sqrt(g * depth),
+                "< 0.01", vmax < limit),
+    ]
+
+
+def health_measures(summary: dict, study: str) -> list[Measure]:
+    """Checks every run must pass: finished, finite, energy and density bounds, particles accounted for."""
+    rise = summary["energy_rise"]
+    dens = summary["max_density_error"]
+    return [
+        Measure(study, "status", float(summary["status"] == "ok"), 1.0, 0.0, "ok", summary["status"] == "ok"),
+        Measure(study, "energy rise max(E/E0) - 1", rise, 0.0, rise, "<= 0.01", rise <= 0.01),
+        Measure(study, "max |rho/rho0 - 1|", dens, 0.0, dens, "<= 0.03", dens <= 0.03),
+        Measure(study, "particles accounted for", float(summary["fluid_particles_accounted"]), 1.0, 0.0, "all",
+                bool(summary["fluid_particles_accounted"])),
+    ]
+
+
+# ----------------------------------------------------------------------------- driver
+VALIDATION_RUNS = {
+    # study: (quick overrides, full overrides)
+    "dam_break_zhou": (["time.t_end_s=1.35", "output.snapshot_interval_s=null"], ["time.t_end_s=1.6"]),
+    "dam_break_martin_moyce": (["output.snapshot_interval_s=null"], []),
+    "still_tank": (["resolution.dx_m=0.05", "output.snapshot_interval_s=null"], []),
+}
+
+
+def measures_for(study: str, out_dir: Path) -> list[Measure]:
+    import json
+
+    frame = read_timeseries(out_dir)
+    summary = json.loads((out_dir / "summary.json").read_text())
+    found = health_measures(summary, study)
+    if study.startswith("dam_break_zhou"):
+        found += zhou_measures(frame, study)
+    elif study.startswith("dam_break_martin_moyce"):
+        found += martin_moyce_measures(frame, study)
+    elif study.startswith("still_tank"):
+        found += still_tank_measures(frame, summary, study=study)
+    return found
+
+
+def run_validation(out_dir, *, quick=False, presets=("default",), studies=None) -> pd.DataFrame:
+    """Run the validation studies for each preset and write validation.md / validation.csv in out_dir."""
+    from .runner import run_scene
+
+    out_dir = Path(out_dir)
+    rows = []
+    for preset in presets:
+        for study, (quick_over, full_over) in VALIDATION_RUNS.items():
+            if studies and study not in studies:
+                continue
+            overrides = [f"preset={preset}"] + (quick_over if quick else full_over)
+            if preset == "seed":
+                overrides.append(seed_resolution(study))
+            scene = load_scene(study_path(study), overrides)
+            run_dir = out_dir / f"{study}_{preset}"
+            result = run_scene(scene, run_dir, progress=False)
+            for m in measures_for(study, run_dir):
+                row = m.row()
+                row["preset"] = preset
+                row["run_time_s"] = result.summary["run_time_s"]
+                rows.append(row)
+    table = pd.DataFrame(rows, columns=["preset", "study", "measure", "value", "experiment", "error", "tolerance",
+                                        "pass", "run_time_s"])
+    out_dir.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out_dir / "validation.csv", index=False)
+    atomic_write_text(out_dir / "validation.md", validation_markdown(table, out_dir))
+    return table
+
+
+def seed_resolution(study: str) -> str:
+    """The seed preset runs at the paper's d0 = 0.03 m for the Zhou dam break, H/d0 = 20 elsewhere."""
+    return {"dam_break_zhou": "resolution.dx_m=0.03", "dam_break_martin_moyce": "resolution.dx_m=0.005715",
+            "still_tank": "resolution.dx_m=0.05"}[study]
+
+
+def validation_markdown(table: pd.DataFrame, out_dir: Path) -> str:
+    lines = ["# landsurge validation report", "",
+             "| preset | study | measure | value | experiment | error | tolerance | pass |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in table.to_dict("records"):
+        lines.append(f"| {r['preset']} | {r['study']} | {r['measure']} | {r['value']:.4g} | {r['experiment']:.4g} | "
+                     f"{r['error']:+.3g} | {r['tolerance']} | {'yes' if r['pass'] else 'NO'} |")
+    lines += ["", "Overlay plots: " + ", ".join(sorted(str(p.relative_to(out_dir)) for p in out_dir.glob("*/probe_*.png")))]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,319 @@
+"""Compiled rate equations, wall pressure and density filters against the all-pairs numpy reference."""
+import itertools
+
+import numpy as np
+import pytest
+
+import naive
+from landsurge.scene import SolverConfig
+from landsurge.sph import layout as L
+from landsurge.sph.cells import sort_by_cell
+from landsurge.sph.corrections import reinitialise_density
+from landsurge.sph.kernels import KERNELS
+from landsurge.sph.rates import adami_wall_pressure, compute_pressure, compute_rates, evaluate
+from landsurge.sph.scheme import DIFFUSION_IDS, REINIT_IDS, VISCOSITY_IDS, WALL_IDS, Domain, build_scheme
+
+DX = 0.01
+RHO0 = 1000.0
+C0 = 20.0
+GRAVITY = 9.81
+DEPTH = 0.1
+DOMAIN = Domain(-0.06, -0.06, 0.25, 0.2)
+ROWS = {"drho": L.R_DRHO, "ax": L.R_AX, "ay": L.R_AY, "xsph_x": L.R_XSPH_X, "xsph_y": L.R_XSPH_Y,
+        "div_r": L.R_DIV_R, "visc_dt": L.R_VISC_DT, "neighbours": L.R_NEIGHBOURS}
+assert set(ROWS) == set(naive.RATE_NAMES) and len(ROWS) == L.N_RATES
+
+
+def solver_config(kernel="wendland_c2", viscosity="artificial", walls="adami", diffusion="fourtakas",
+                  slip="no_slip", h_over_dx=1.3, gamma=7.0, alpha=0.1, nu=1e-3, delta=0.1, xsph=0.0,
+                  clamp=True, reinit="none", fs_reset=False):
+    return SolverConfig.model_validate(dict(
+        kernel=dict(name=kernel, h_over_dx=h_over_dx),
+        viscosity=dict(name=viscosity, alpha=alpha, nu_m2s=nu),
+        eos=dict(gamma=gamma),
+        walls=dict(name=walls, slip=slip, pressure_clamp=clamp),
+        density_diffusion=dict(name=diffusion, delta=delta),
+        density_reinit=dict(name=reinit),
+        xsph=dict(epsilon=xsph),
+        free_surface=dict(reset_density=fs_reset, threshold=1.5),
+    ))
+
+
+def scheme(solver):
+    kw = dict(dx=DX, spacing=DX, rho0=RHO0, c0=C0, gravity=GRAVITY, water_depth=DEPTH)
+    params, options, h = build_scheme(solver, domain=DOMAIN, **kw)
+    return params, options, h, naive.physics_from_config(solver, **kw)
+
+
+def make_particles(seed=0, nx=14, ny=9, wall_layers=3, jitter=0.15, n_removed=5):
+    """Jittered lattice of fluid above a few layers of wall particles; random v, rho; some REMOVED; one loner."""
+    rng = np.random.default_rng(seed)
+    fx, fy = np.meshgrid((np.arange(nx) + 0.5) * DX, (np.arange(ny) + 0.5) * DX)
+    fx = fx.ravel() + rng.uniform(-jitter, jitter, fx.size) * DX
+    fy = fy.ravel() + rng.uniform(-jitter, jitter, fy.size) * DX
+    wx, wy = np.meshgrid((np.arange(-3, nx + 3) + 0.5) * DX, -(np.arange(wall_layers) + 0.5) * DX)
+    wx, wy = wx.ravel(), wy.ravel()
+    # an isolated fluid particle (no neighbours) and removed particles placed inside the fluid
+    lone = (np.array([0.22]), np.array([0.17]))
+    rx = rng.uniform(0.0, nx * DX, n_removed)
+    ry = rng.uniform(0.0, ny * DX, n_removed)
+    x = np.concatenate([fx, wx, lone[0], rx])
+    y = np.concatenate([fy, wy, lone[1], ry])
+    kind = np.concatenate([np.full(fx.size, L.FLUID), np.full(wx.size, L.WALL), [L.FLUID],
+                           np.full(n_removed, L.REMOVED)]).astype(np.int64)
+    n = x.size
+    # shuffle so that the cell sort really permutes
+    perm = rng.permutation(n)
+    x, y, kind = x[perm], y[perm], kind[perm]
+    fields = np.zeros((L.N_FIELDS, n))
+    fields[L.F_X] = x
+    fields[L.F_Y] = y
+    fields[L.F_VX] = rng.normal(0.0, 0.3, n)
+    fields[L.F_VY] = rng.normal(0.0, 0.3, n)
+    fields[L.F_RHO] = RHO0 * (1.0 + rng.uniform(-0.01, 0.01, n))
+    fields[L.F_MASS] = RHO0 * DX * DX * (1.0 + rng.uniform(-0.05, 0.05, n))
+    wall = kind == L.WALL
+    # moving walls: prescribed velocities and accelerations (Adami eq. 27 uses g - a_w)
+    fields[L.F_VX, wall] = rng.normal(0.0, 0.1, wall.sum())
+    fields[L.F_VY, wall] = 0.0
+    fields[L.F_AXW, wall] = rng.normal(0.0, 2.0, wall.sum())
+    fields[L.F_AYW, wall] = rng.normal(0.0, 2.0, wall.sum())
+    # rows the rate code must not read
+    fields[L.F_X0:L.F_RHO0 + 1] = np.nan
+    fields[L.F_P] = np.nan
+    body = np.where(wall, 1, 0).astype(np.int64)
+    return fields, kind, body
+
+
+def sorted_state(fields, kind, body, params, options):
+    n = kind.size
+    ncell = options[L.O_NCX] * options[L.O_NCY]
+    order = np.empty(n, dtype=np.int64)
+    cell_start = np.zeros(ncell, dtype=np.int64)
+    cell_end = np.zeros(ncell, dtype=np.int64)
+    n_active = sort_by_cell(fields[L.F_X], fields[L.F_Y], kind, params[L.P_XMIN], params[L.P_YMIN],
+                            params[L.P_CELL], options[L.O_NCX], options[L.O_NCY], order, cell_start, cell_end)
+    fields = np.ascontiguousarray(fields[:, order])
+    kind = np.ascontiguousarray(kind[order])
+    body = np.ascontiguousarray(body[order])
+    assert n_active == np.count_nonzero(kind != L.REMOVED)
+    assert np.all(kind[:n_active] != L.REMOVED)
+    return fields, kind, body, n_active, cell_start, cell_end
+
+
+def reference(fields, kind, n_active, ph):
+    f = fields[:, :n_active]
+    k = kind[:n_active]
+    p, rho = naive.pressures(f[L.F_X], f[L.F_Y], f[L.F_RHO], k, f[L.F_AXW], f[L.F_AYW], ph)
+    ref = naive.rates_reference(f[L.F_X], f[L.F_Y], f[L.F_VX], f[L.F_VY], rho, f[L.F_MASS], p, k, ph)
+    return p, rho, ref
+
+
+def assert_rates_match(rates, ref, n_active, label=""):
+    for name, row in ROWS.items():
+        got = rates[row, :n_active]
+        want = ref[name]
+        if name == "neighbours":
+            np.testing.assert_array_equal(got, want, err_msg=f"{label} {name}")
+            continue
+        scale = np.max(np.abs(want)) if want.size else 0.0
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * scale + 1e-300,
+                                   err_msg=f"{label} rate row {name}")
+
+
+def run_case(solver, seed=0, **particle_kw):
+    params, options, h, ph = scheme(solver)
+    fields, kind, body = make_particles(seed, **particle_kw)
+    fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
+    rates = np.full((L.N_RATES, kind.size), np.nan)
+    evaluate(fields, kind, n_active, cs, ce, params, options, rates)
+    p, rho, ref = reference(fields, kind, n_active, ph)
+    return fields, kind, n_active, rates, p, rho, ref
+
+
+COMBOS = list(itertools.product(sorted(KERNELS), sorted(VISCOSITY_IDS), sorted(WALL_IDS), sorted(DIFFUSION_IDS),
+                                ["free_slip", "no_slip"]))
+
+
+@pytest.mark.parametrize("kernel,viscosity,walls,diffusion,slip", COMBOS)
+def test_rates_match_reference(kernel, viscosity, walls, diffusion, slip):
+    solver = solver_config(kernel, viscosity, walls, diffusion, slip)
+    fields, kind, n_active, rates, p, rho, ref = run_case(solver, seed=COMBOS.index(
+        (kernel, viscosity, walls, diffusion, slip)) % 4)
+    label = f"{kernel}/{viscosity}/{walls}/{diffusion}/{slip}"
+    # pressures (Tait; Adami walls extrapolated) and the wall densities they imply
+    np.testing.assert_allclose(fields[L.F_P, :n_active], p, rtol=1e-11, atol=1e-11 * np.max(np.abs(p)),
+                               err_msg=label + " pressure")
+    np.testing.assert_allclose(fields[L.F_RHO, :n_active], rho, rtol=1e-12, err_msg=label + " density")
+    assert_rates_match(rates, ref, n_active, label)
+    # the set really exercises the terms: walls have fluid neighbours, fluid feels the walls
+    wall = kind[:n_active] == L.WALL
+    assert np.any(np.abs(ref["ay"][wall]) > 0.0)
+    assert ref["neighbours"].max() >= 8
+
+
+@pytest.mark.parametrize("kernel", sorted(KERNELS))
+@pytest.mark.parametrize("walls", sorted(WALL_IDS))
+@pytest.mark.parametrize("variant", ["xsph", "no_clamp_gamma", "wide_h"])
+def test_rates_other_options(kernel, walls, variant):
+    if variant == "xsph":
+        solver = solver_config(kernel, "laminar+artificial", walls, "molteni", "no_slip", xsph=0.5)
+    elif variant == "no_clamp_gamma":
+        solver = solver_config(kernel, "artificial", walls, "fourtakas", "free_slip", gamma=1.5, clamp=False)
+    else:
+        solver = solver_config(kernel, "laminar", walls, "fourtakas", "no_slip", h_over_dx=2.0, xsph=0.3)
+    params, options, _, _ = scheme(solver)
+    assert options[L.O_XSPH] == int(variant != "no_clamp_gamma")
+    fields, kind, n_active, rates, p, rho, ref = run_case(solver, seed=5)
+    label = f"{kernel}/{walls}/{variant}"
+    np.testing.assert_allclose(fields[L.F_P, :n_active], p, rtol=1e-11, atol=1e-11 * np.max(np.abs(p)),
+                               err_msg=label + " pressure")
+    assert_rates_match(rates, ref, n_active, label)
+    if variant != "no_clamp_gamma":
+        assert np.max(np.abs(ref["xsph_x"])) > 0.0
+    if variant == "no_clamp_gamma" and walls == "adami":
+        assert np.any(p[kind[:n_active] == L.WALL] < 0.0)  # the clamp-off branch is exercised
+
+
+@pytest.mark.parametrize("clamp", [True, False])
+def test_adami_wall_pressure_separately(clamp):
+    """adami_wall_pressure alone, on top of compute_pressure, against eq. 27."""
+    solver = solver_config("cubic_spline", walls="adami", clamp=clamp)
+    params, options, h, ph = scheme(solver)
+    fields, kind, body = make_particles(3)
+    fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
+    compute_pressure(fields, kind, n_active, params)
+    f = fields[:, :n_active]
+    np.testing.assert_allclose(f[L.F_P], naive.tait_pressure(f[L.F_RHO], ph), rtol=1e-11,
+                               atol=1e-11 * ph.b_coeff)
+    p_tait = f[L.F_P].copy()
+    rho_before = f[L.F_RHO].copy()
+    adami_wall_pressure(fields, kind, n_active, cs, ce, params, options)
+    k = kind[:n_active]
+    p, rho = naive.adami_wall_state(f[L.F_X], f[L.F_Y], rho_before, p_tait, k, f[L.F_AXW], f[L.F_AYW], ph)
+    np.testing.assert_allclose(fields[L.F_P, :n_active], p, rtol=1e-11, atol=1e-11 * np.max(np.abs(p)))
+    np.testing.assert_allclose(fields[L.F_RHO, :n_active], rho, rtol=1e-12)
+    fluid = k == L.FLUID
+    np.testing.assert_array_equal(fields[L.F_P, :n_active][fluid], p_tait[fluid])  # fluid untouched
+    wall = k == L.WALL
+    assert np.any(p[wall] == 0.0) and np.any(p[wall] > 0.0)  # deep walls have no fluid neighbour
+    # compute_rates alone on the same state
+    rates = np.full((L.N_RATES, kind.size), np.nan)
+    compute_rates(fields, kind, n_active, cs, ce, params, options, rates)
+    ref = naive.rates_reference(f[L.F_X], f[L.F_Y], f[L.F_VX], f[L.F_VY], rho, f[L.F_MASS], p, k, ph)
+    assert_rates_match(rates, ref, n_active, f"adami clamp={clamp}")
+
+
+def test_hydrostatic_column_physics():
+    """A sanity oracle independent of the reference: a fluid at rest with the hydrostatic Fourtakas correction
+    has (almost) no density diffusion, and interior particles see div r ~ 2 (2D)."""
+    solver = solver_config("wendland_c2", "artificial", "adami", "fourtakas", "no_slip")
+    params, options, h, ph = scheme(solver)
+    fields, kind, body = make_particles(1, jitter=0.0, n_removed=0)
+    fluid = kind == L.FLUID
+    y = fields[L.F_Y]
+    fields[L.F_VX] = 0.0
+    fields[L.F_VY] = 0.0
+    # hydrostatic density from p = rho0 g (H - y) (first order: rho = rho0 + p / c0^2)
+    top = 9 * DX
+    fields[L.F_RHO, fluid] = RHO0 + RHO0 * GRAVITY * (top - y[fluid]) / C0**2
+    fields[L.F_RHO, ~fluid] = RHO0
+    fields[L.F_MASS] = fields[L.F_RHO] * DX * DX  # particle volumes dx^2
+    fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
+    rates = np.zeros((L.N_RATES, kind.size))
+    evaluate(fields, kind, n_active, cs, ce, params, options, rates)
+    k = kind[:n_active]
+    x, y = fields[L.F_X, :n_active], fields[L.F_Y, :n_active]
+    interior = (k == L.FLUID) & (x > 3 * h) & (x < 14 * DX - 3 * h) & (y > 3 * h) & (y < top - 3 * h)
+    assert interior.sum() >= 4
+    # full-support particles on a square lattice: the lattice sum of -V_j r_ij . grad W_ij, which tends to 2
+    i, j = np.meshgrid(np.arange(-5, 6), np.arange(-5, 6))
+    r = np.hypot(i, j).ravel() * DX
+    r = r[r > 0]
+    lattice_sum = np.sum(-DX * DX * naive.kernel_f(r, h, "wendland_c2") * r * r)
+    assert abs(lattice_sum - 2.0) < 0.06
+    np.testing.assert_allclose(rates[L.R_DIV_R, :n_active][interior], lattice_sum, rtol=1e-6)
+    surface = (k == L.FLUID) & (y > top - 0.6 * DX)
+    assert np.all(rates[L.R_DIV_R, :n_active][surface] < 1.5)  # free-surface detection (Lee et al. 2008)
+    # no motion: continuity is zero; the linear hydrostatic profile is removed by Fourtakas' term
+    assert np.max(np.abs(rates[L.R_DRHO, :n_active][interior])) < 1e-9 * RHO0
+
+
+@pytest.mark.parametrize("kernel", sorted(KERNELS))
+@pytest.mark.parametrize("method", sorted(REINIT_IDS))
+@pytest.mark.parametrize("fs_reset", [False, True])
+def test_density_filters_match_reference(kernel, method, fs_reset):
+    solver = solver_config(kernel, walls="dynamic", reinit=method, fs_reset=fs_reset)
+    params, options, h, ph = scheme(solver)
+    assert options[L.O_REINIT] == REINIT_IDS[method]
+    fields, kind, body = make_particles(2)
+    fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
+    rates = np.zeros((L.N_RATES, kind.size))
+    evaluate(fields, kind, n_active, cs, ce, params, options, rates)
+    f = fields[:, :n_active]
+    k = kind[:n_active]
+    rho_before = f[L.F_RHO].copy()
+    want = naive.reinit_reference(f[L.F_X], f[L.F_Y], rho_before, f[L.F_MASS], k, rates[L.R_DIV_R, :n_active], ph)
+    work = np.zeros(kind.size)
+    reinitialise_density(fields, kind, n_active, cs, ce, params, options, rates, work)
+    np.testing.assert_allclose(fields[L.F_RHO, :n_active], want, rtol=1e-11)
+    np.testing.assert_array_equal(fields[L.F_RHO, :n_active][k != L.FLUID], rho_before[k != L.FLUID])
+    if method != "none":
+        assert np.max(np.abs(want - rho_before)) > 1e-3  # the filter changed something
+    if fs_reset and method != "none":
+        surface = (k == L.FLUID) & (rates[L.R_DIV_R, :n_active] < 1.5)
+        assert surface.any() and np.all(fields[L.F_RHO, :n_active][surface] == RHO0)
+
+
+def test_filters_reproduce_uniform_and_linear_density():
+    """Shepard keeps a uniform density exactly; MLS (first order) reproduces a linear density field,
+    including at the free surface, where Shepard does not."""
+    for method in ("shepard", "mls"):
+        solver = solver_config("wendland_c2", walls="dynamic", reinit=method)
+        params, options, h, ph = scheme(solver)
+        fields, kind, body = make_particles(4, n_removed=0)
+        fluid = kind == L.FLUID
+        x, y = fields[L.F_X], fields[L.F_Y]
+        # volumes fixed, density linear in y: m = rho V
+        rho_lin = RHO0 * (1.0 + 0.02 * (y - 0.05) / 0.1 + 0.01 * x / 0.1)
+        fields[L.F_RHO] = rho_lin
+        fields[L.F_MASS] = rho_lin * DX * DX
+        fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
+        rates = np.zeros((L.N_RATES, kind.size))
+        target = fields[L.F_RHO].copy()
+        reinitialise_density(fields, kind, n_active, cs, ce, params, options, rates, np.zeros(kind.size))
+        k = kind[:n_active]
+        has_neigh = (k == L.FLUID)
+        err = np.abs(fields[L.F_RHO, :n_active] - target[:n_active])[has_neigh]
+        if method == "mls":
+            assert err.max() < 1e-9 * RHO0
+        else:
+            assert err.max() > 1e-4 * RHO0  # Shepard is only zeroth order
+    # uniform density: Shepard exact
+    solver = solver_config("quadratic", walls="dynamic", reinit="shepard")
+    params, options, h, ph = scheme(solver)
+    fields, kind, body = make_particles(4)
+    fields[L.F_RHO] = RHO0
+    fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
+    reinitialise_density(fields, kind, n_active, cs, ce, params, options, np.zeros((L.N_RATES, kind.size)),
+                         np.zeros(kind.size))
+    np.testing.assert_allclose(fields[L.F_RHO, :n_active], RHO0, rtol=1e-13)
+
+
+def test_build_scheme_maps_names_and_constants():
+    solver = solver_config("cubic_spline", "laminar+artificial", "lennard_jones", "molteni", "free_slip",
+                           h_over_dx=1.5, gamma=7.0, xsph=0.25)
+    params, options, h, ph = scheme(solver)
+    assert h == pytest.approx(1.5 * DX)
+    assert options[L.O_KERNEL] == KERNELS["cubic_spline"].kernel_id
+    assert options[L.O_VISCOSITY] == L.VISC_LAMINAR_ARTIFICIAL
+    assert options[L.O_WALL] == L.WALL_LENNARD_JONES
+    assert options[L.O_DIFFUSION] == L.DIFF_MOLTENI
+    assert options[L.O_WALL_NO_SLIP] == 0 and options[L.O_XSPH] == 1
+    assert params[L.P_KERNEL_NORM] == pytest.approx(10.0 / (7.0 * np.pi) / h**2)
+    assert params[L.P_B] == pytest.approx(ph.b_coeff)
+    assert params[L.P_LJ_D] == pytest.approx(ph.lj_d)
+    assert params[L.P_ETA2] == pytest.approx(0.01 * h * h)
+    assert params[L.P_CELL] >= 2.0 * h
+    assert options[L.O_NCX] * params[L.P_CELL] >= DOMAIN.xmax - DOMAIN.xmin
+    assert options[L.O_NCY] * params[L.P_CELL] >= DOMAIN.ymax - DOMAIN.ymin

@@ -1,0 +1,88 @@
+"""Bad input stops before any work, naming the file, the field and the allowed range."""
+import json
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from conftest import STUDIES
+from landsurge.scene import SceneError, load_scene
+
+
+def write_scene(tmp_path, mutate):
+    data = yaml.safe_load((STUDIES / "still_tank.yaml").read_text())
+    mutate(data)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_shipped_studies_load():
+    for name in ("dam_break_zhou", "dam_break_martin_moyce", "still_tank"):
+        scene = load_scene(STUDIES / f"{name}.yaml")
+        assert scene.name == name
+
+
+def test_unknown_key_names_file_and_field(tmp_path):
+    path = write_scene(tmp_path, lambda d: d["tank"].update(lenght_m=2.0))
+    with pytest.raises(SceneError) as err:
+        load_scene(path)
+    assert "bad.yaml" in str(err.value) and "tank.lenght_m" in str(err.value) and "unknown key" in str(err.value)
+
+
+def test_negative_size_names_range(tmp_path):
+    path = write_scene(tmp_path, lambda d: d["tank"].update(length_m=-1.0))
+    with pytest.raises(SceneError) as err:
+        load_scene(path)
+    assert "tank.length_m" in str(err.value) and "greater than 0" in str(err.value)
+
+
+def test_zero_spacing(tmp_path):
+    path = write_scene(tmp_path, lambda d: d["resolution"].update(dx_m=0.0))
+    with pytest.raises(SceneError, match="resolution.dx_m"):
+        load_scene(path)
+
+
+def test_water_outside_tank(tmp_path):
+    path = write_scene(tmp_path, lambda d: d["water"]["blocks"][0].update(x_max_m=2.5))
+    with pytest.raises(SceneError) as err:
+        load_scene(path)
+    assert "water.blocks.0" in str(err.value) and "outside the tank" in str(err.value) and "<=" in str(err.value)
+
+
+def test_spacing_too_coarse(tmp_path):
+    path = write_scene(tmp_path, lambda d: d["resolution"].update(dx_m=0.3))
+    with pytest.raises(SceneError) as err:
+        load_scene(path)
+    assert "resolution.dx_m" in str(err.value) and "too coarse" in str(err.value) and "allowed dx_m <=" in str(err.value)
+
+
+def test_unknown_kernel_lists_allowed(tmp_path):
+    with pytest.raises(SceneError) as err:
+        load_scene(STUDIES / "still_tank.yaml", ["solver.kernel.name=gaussian"])
+    assert "solver.kernel.name" in str(err.value) and "wendland_c2" in str(err.value)
+
+
+def test_set_override_and_preset():
+    scene = load_scene(STUDIES / "dam_break_zhou.yaml", ["preset=seed", "solver.integrator.cfl=0.1"])
+    assert scene.solver.kernel.name == "quadratic" and scene.solver.walls.name == "lennard_jones"
+    assert scene.solver.integrator.cfl == 0.1 and scene.solver.integrator.name == "predictor_corrector"
+
+
+def test_seed_lattice_gives_paper_particle_count():
+    from landsurge.tank import build_tank_particles
+
+    scene = load_scene(STUDIES / "dam_break_zhou.yaml", ["preset=seed", "resolution.dx_m=0.03"])
+    particles = build_tank_particles(scene, 0.03, scene.sound_speed_mps())
+    assert particles.n_fluid == 1580
+
+
+def test_cli_bad_input_writes_nothing(tmp_path):
+    path = write_scene(tmp_path, lambda d: d["tank"].update(height_m=0))
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "landsurge.cli", "run", str(path), "--out", str(out)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "bad.yaml" in proc.stderr and "tank.height_m" in proc.stderr
+    assert not out.exists()

@@ -1,0 +1,114 @@
+"""Validation against experiments (tolerances from the issue; never loosened).
+
+The CI set runs the default preset at the resolution the targets are stated for (dam breaks at
+H/dx = 40) and the still tank at H/dx = 20.  Runs marked ``validation`` (the still tank at H/dx = 40,
+the seed preset) are excluded by default: ``pytest -m validation``.
+"""
+import json
+
+import numpy as np
+import pytest
+
+from conftest import STUDIES
+from landsurge.output.files import read_timeseries
+from landsurge.runner import run_scene
+from landsurge.scene import load_scene
+from landsurge.sph.layout import FLUID
+from landsurge.validate import martin_moyce_measures, measures_for, still_tank_measures, zhou_measures
+
+
+def run(tmp_path_factory, study, overrides):
+    out = tmp_path_factory.mktemp(study)
+    scene = load_scene(STUDIES / f"{study}.yaml", ["output.snapshot_interval_s=null", *overrides])
+    result = run_scene(scene, out, progress=False, plots=False)
+    return out, result
+
+
+def assert_healthy(summary):
+    assert summary["status"] == "ok"
+    assert summary["fluid_particles_accounted"]
+    assert summary["energy_rise"] <= 0.01, summary["energy_rise"]
+    assert summary["max_density_error"] <= 0.03, summary["max_density_error"]
+
+
+def report(measures):
+    return "; ".join(f"{m.name}: {m.value:.4g} (tol {m.tolerance})" for m in measures)
+
+
+@pytest.fixture(scope="module")
+def zhou(tmp_path_factory):
+    return run(tmp_path_factory, "dam_break_zhou", ["time.t_end_s=1.3"])
+
+
+@pytest.fixture(scope="module")
+def martin_moyce(tmp_path_factory):
+    return run(tmp_path_factory, "dam_break_martin_moyce", [])
+
+
+@pytest.fixture(scope="module")
+def still(tmp_path_factory):
+    return run(tmp_path_factory, "still_tank", ["resolution.dx_m=0.05"])
+
+
+def test_zhou_dam_break_pressure_and_front(zhou):
+    out, result = zhou
+    assert result.summary["water_depth_over_dx"] >= 40
+    measures = zhou_measures(read_timeseries(out))
+    assert all(m.passed for m in measures), report(measures)
+
+
+def test_zhou_dam_break_health(zhou):
+    assert_healthy(zhou[1].summary)
+
+
+def test_martin_moyce_front(martin_moyce):
+    out, result = martin_moyce
+    measures = martin_moyce_measures(read_timeseries(out))
+    assert all(m.passed for m in measures), report(measures)
+    assert_healthy(result.summary)
+
+
+def test_still_tank_stays_still(still):
+    out, result = still
+    measures = still_tank_measures(read_timeseries(out), result.summary)
+    assert all(m.passed for m in measures), report(measures)
+    assert_healthy(result.summary)
+    assert result.summary["fluid_particles_removed"] == 0
+
+
+def test_still_tank_no_particle_in_or_below_a_wall(tmp_path):
+    from landsurge.simulation import Simulation
+
+    scene = load_scene(STUDIES / "still_tank.yaml", ["resolution.dx_m=0.1", "time.t_end_s=1.0",
+                                                     "output.snapshot_interval_s=null"])
+    sim = Simulation(scene)
+    sim.run(tmp_path, progress=False)
+    s = sim.solver
+    fluid = s.kind == FLUID
+    x, y = s.fields[0, fluid], s.fields[1, fluid]
+    assert fluid.sum() == sim.n_fluid
+    assert (y > 0).all() and (x > 0).all() and (x < scene.tank.length_m).all()
+
+
+@pytest.mark.validation
+def test_still_tank_fine(tmp_path_factory):
+    out, result = run(tmp_path_factory, "still_tank", [])
+    measures = still_tank_measures(read_timeseries(out), result.summary)
+    assert all(m.passed for m in measures), report(measures)
+    assert_healthy(result.summary)
+
+
+@pytest.mark.validation
+@pytest.mark.parametrize("study,dx", [("dam_break_zhou", 0.03), ("dam_break_martin_moyce", 0.005715),
+                                      ("still_tank", 0.05)])
+def test_seed_preset_runs_and_reports(tmp_path_factory, study, dx):
+    """The paper's own set-up runs to the end without NaN and accounts for every particle; its errors
+    against the experiments are reported by `landsurge validate --preset seed` (not held to the default's
+    tolerances)."""
+    out, result = run(tmp_path_factory, study, ["preset=seed", f"resolution.dx_m={dx}"])
+    assert result.summary["status"] == "ok"
+    assert result.summary["fluid_particles_accounted"]
+    frame = read_timeseries(out)
+    assert np.isfinite(frame.drop(columns=["time_s"]).to_numpy()).all()
+    measures = measures_for(study, out)
+    assert len(measures) >= 4
