@@ -92,7 +92,7 @@ class IntegratorConfig(Strict):
 
 class SolverConfig(Strict):
     kernel: KernelConfig = KernelConfig()
-    lattice: Literal["square", "staggered"] = "square"
+    lattice: Literal["square", "hexagonal", "staggered"] = "square"
     viscosity: ViscosityConfig = ViscosityConfig()
     eos: EosConfig = EosConfig()
     walls: WallConfig = WallConfig()

@@ -43,8 +43,13 @@ class ParticleSet:
 def lattice_block(x0, x1, y0, y1, dx, lattice):
     """Particle centres filling [x0, x1] x [y0, y1].
 
-    square: spacing dx, centres half a spacing from the edges.  staggered: rows dx/2 apart, alternate
-    rows shifted by dx/2 (Miao et al.'s set-up: 1,580 particles for a 1.2 m x 0.6 m column at dx = 0.03 m).
+    square: spacing dx, centres half a spacing from the edges.
+    hexagonal: the close-packed lattice with the same area per particle, dx^2 (nearest spacing
+    dx (2/sqrt 3)^(1/2), rows sqrt(3)/2 of that apart, alternate rows shifted by half a spacing),
+    stretched slightly to fit the block; it is the equilibrium arrangement of SPH particles in 2D,
+    so a hydrostatic start does not rearrange (a square lattice under pressure does, at small h/dx).
+    staggered: rows dx/2 apart, alternate rows shifted by dx/2 (Miao et al.'s set-up: 1,580
+    particles for a 1.2 m x 0.6 m column at dx = 0.03 m).
     """
     eps = 1e-9 * dx
     if lattice == "square":
@@ -54,6 +59,19 @@ def lattice_block(x0, x1, y0, y1, dx, lattice):
         ys = y0 + (np.arange(ny) + 0.5) * dx
         gx, gy = np.meshgrid(xs, ys)
         return gx.ravel(), gy.ravel()
+    if lattice == "hexagonal":
+        spacing = dx * math.sqrt(2.0 / math.sqrt(3.0))
+        nx = max(int(round((x1 - x0) / spacing)), 1)
+        ny = max(int(round((y1 - y0) / (0.5 * math.sqrt(3.0) * spacing))), 1)
+        step_x = (x1 - x0) / nx
+        step_y = (y1 - y0) / ny
+        xs_all, ys_all = [], []
+        for k in range(ny):
+            offset = 0.25 * step_x if k % 2 == 0 else 0.75 * step_x
+            xs = x0 + offset + np.arange(nx) * step_x
+            xs_all.append(xs)
+            ys_all.append(np.full(xs.shape, y0 + (k + 0.5) * step_y))
+        return np.concatenate(xs_all), np.concatenate(ys_all)
     row = 0.5 * dx
     ny = int(math.floor((y1 - y0) / row + 0.5 + 1e-9))
     xs_all, ys_all = [], []
@@ -122,8 +140,8 @@ def build_tank_particles(scene, dx, c0):
     lattice = solver.lattice
     rho0 = scene.water.density_kgm3
     g = scene.gravity_mps2
-    s = dx if lattice == "square" else 0.5 * dx  # wall-normal row spacing
-    volume = dx * dx if lattice == "square" else 0.5 * dx * dx
+    s = 0.5 * dx if lattice == "staggered" else dx  # wall-normal row spacing of the wall lattice
+    volume = 0.5 * dx * dx if lattice == "staggered" else dx * dx
     h = solver.kernel.h_over_dx * dx
     layers = solver.walls.layers or int(math.ceil(2.0 * h / s - 1e-9))
     fx, fy = [], []

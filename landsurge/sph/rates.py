@@ -67,7 +67,7 @@ def compute_pressure(fields, kind, n_active, params):
         fields[F_P, i] = tait_pressure(fields[F_RHO, i], rho0, b_coeff, gamma)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=True)
 def adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, options):
     """Dummy-wall pressure extrapolated from the fluid (Adami, Hu & Adams 2012, J. Comput. Phys. 231, eq. 27).
 
@@ -121,7 +121,7 @@ def adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, op
         fields[F_RHO, i] = tait_density(p_wall, params[P_RHO0], params[P_B], params[P_GAMMA])
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=True)
 def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options, rates):
     """Density and velocity rates of all particles (Gomez-Gesteira et al. 2010, J. Hydraul. Res. 48 sup1, eqs. 1-2).
 
@@ -172,15 +172,22 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
     no_slip = options[O_WALL_NO_SLIP] != 0
     ncx = options[O_NCX]
     ncy = options[O_NCY]
+    px = fields[F_X]
+    py = fields[F_Y]
+    pvx = fields[F_VX]
+    pvy = fields[F_VY]
+    prho = fields[F_RHO]
+    pmass = fields[F_MASS]
+    ppress = fields[F_P]
     for i in prange(n_active):
         ki = kind[i]
-        xi = fields[F_X, i]
-        yi = fields[F_Y, i]
-        vxi = fields[F_VX, i]
-        vyi = fields[F_VY, i]
-        rhoi = fields[F_RHO, i]
-        mi = fields[F_MASS, i]
-        pri = fields[F_P, i] / (rhoi * rhoi)
+        xi = px[i]
+        yi = py[i]
+        vxi = pvx[i]
+        vyi = pvy[i]
+        rhoi = prho[i]
+        mi = pmass[i]
+        pri = ppress[i] / (rhoi * rhoi)
         drho = 0.0
         ax = 0.0
         ay = 0.0
@@ -195,8 +202,8 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
             hi = min(cx + 1, ncx - 1)
             for row in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
                 for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
-                    dx = xi - fields[F_X, j]
-                    dy = yi - fields[F_Y, j]
+                    dx = xi - px[j]
+                    dy = yi - py[j]
                     r2 = dx * dx + dy * dy
                     if r2 >= support2 or j == i or r2 < 1e-24:
                         continue
@@ -209,19 +216,19 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
                             s = lj_r0 / r
                             f = lj_d * (s ** lj_p1 - s ** lj_p2) / r2
                             if ki == WALL:
-                                f *= fields[F_MASS, j] / mi
+                                f *= pmass[j] / mi
                             ax += f * dx
                             ay += f * dy
                         continue
                     q = r * inv_h
                     grad = grad_norm * kernel_shape_derivative(q, kernel_id) / r
-                    mj = fields[F_MASS, j]
-                    rhoj = fields[F_RHO, j]
-                    dvx = vxi - fields[F_VX, j]
-                    dvy = vyi - fields[F_VY, j]
+                    mj = pmass[j]
+                    rhoj = prho[j]
+                    dvx = vxi - pvx[j]
+                    dvy = vyi - pvy[j]
                     vdotr = dvx * dx + dvy * dy
                     drho += mj * vdotr * grad
-                    pij = pri + fields[F_P, j] / (rhoj * rhoj)
+                    pij = pri + ppress[j] / (rhoj * rhoj)
                     mu_term = h * vdotr / (r2 + eta2)
                     viscous_pair = kj == FLUID and ki == FLUID or no_slip
                     if use_artificial and vdotr < 0.0 and viscous_pair:
