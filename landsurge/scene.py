@@ -58,6 +58,8 @@ class WallConfig(Strict):
     name: Literal["adami", "dynamic", "lennard_jones"] = "adami"
     pressure_clamp: bool = True
     slip: Literal["free_slip", "no_slip"] = "no_slip"
+    viscosity_factor: float = Field(1.0, ge=0.0, le=10.0,
+                                    description="scale of the viscous terms between fluid and no-slip walls")
     layers: Optional[int] = Field(None, ge=1, le=8, description="wall particle layers (default: enough for 2h)")
     lj_strength_coefficient: float = Field(5.0, gt=0.0, le=100.0, description="Lennard-Jones D = coefficient * g * H")
     lj_p1: float = Field(12.0, gt=0.0, le=24.0)

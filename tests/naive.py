@@ -76,6 +76,7 @@ class Physics:
     nu: float
     wall: str
     no_slip: bool
+    wall_visc_factor: float
     clamp: bool
     diffusion: str
     delta: float
@@ -99,7 +100,7 @@ def physics_from_config(solver, *, dx, spacing, rho0, c0, gravity, water_depth) 
         b_coeff=rho0 * c0 * c0 / gamma,  # Tait: B = rho0 c0^2 / gamma (Monaghan 1994)
         gx=0.0, gy=-gravity,
         viscosity=solver.viscosity.name, alpha=solver.viscosity.alpha, nu=solver.viscosity.nu_m2s,
-        wall=solver.walls.name, no_slip=solver.walls.slip == "no_slip", clamp=solver.walls.pressure_clamp,
+        wall=solver.walls.name, no_slip=solver.walls.slip == "no_slip", wall_visc_factor=solver.walls.viscosity_factor, clamp=solver.walls.pressure_clamp,
         diffusion=solver.density_diffusion.name, delta=solver.density_diffusion.delta,
         eta2=0.01 * h * h,
         xsph_eps=solver.xsph.epsilon,
@@ -211,11 +212,13 @@ def rates_reference(x, y, vx, vy, rho, mass, p, kind, ph: Physics):
 
     # momentum: pressure (+ Monaghan artificial viscosity Pi_ij)
     visc_pair = sph & ((fi & fj) | ph.no_slip)
+    # fluid-wall viscous terms are scaled by the wall viscosity factor
+    visc_scale = np.where(fi & fj, 1.0, ph.wall_visc_factor)
     mu = h * vdotr / (r2 + ph.eta2)
     press = p[:, None] / rhoi**2 + p[None, :] / rhoj**2
     if ph.viscosity in ("artificial", "laminar+artificial"):
         rho_mean = 0.5 * (rhoi + rhoj)
-        pi_ij = np.where(visc_pair & (vdotr < 0.0), -ph.alpha * ph.c0 * mu / rho_mean, 0.0)
+        pi_ij = np.where(visc_pair & (vdotr < 0.0), -visc_scale * ph.alpha * ph.c0 * mu / rho_mean, 0.0)
     else:
         pi_ij = 0.0
     coef = -mj * (press + pi_ij) * F
@@ -223,7 +226,7 @@ def rates_reference(x, y, vx, vy, rho, mass, p, kind, ph: Physics):
     ay = (coef * dy).sum(axis=1)
     # laminar viscosity (Lo & Shao 2002 eq. 9): m_j 4 nu (r_ij . grad_i W_ij) / ((rho_i+rho_j)(r^2+eta^2)) v_ij
     if ph.viscosity in ("laminar", "laminar+artificial"):
-        lam = np.where(visc_pair, mj * 4.0 * ph.nu * (F * r2) / ((rhoi + rhoj) * (r2 + ph.eta2)), 0.0)
+        lam = np.where(visc_pair, visc_scale * mj * 4.0 * ph.nu * (F * r2) / ((rhoi + rhoj) * (r2 + ph.eta2)), 0.0)
         ax = ax + (lam * dvx).sum(axis=1)
         ay = ay + (lam * dvy).sum(axis=1)
 

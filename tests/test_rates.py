@@ -31,7 +31,7 @@ def solver_config(kernel="wendland_c2", viscosity="artificial", walls="adami", d
         kernel=dict(name=kernel, h_over_dx=h_over_dx),
         viscosity=dict(name=viscosity, alpha=alpha, nu_m2s=nu),
         eos=dict(gamma=gamma),
-        walls=dict(name=walls, slip=slip, pressure_clamp=clamp),
+        walls=dict(name=walls, slip=slip, pressure_clamp=clamp, viscosity_factor=0.7),
         density_diffusion=dict(name=diffusion, delta=delta),
         density_reinit=dict(name=reinit),
         xsph=dict(epsilon=xsph),

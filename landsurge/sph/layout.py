@@ -76,7 +76,8 @@ P_LJ_P1 = 24
 P_LJ_P2 = 25
 P_DT_MAX = 26
 P_RHO_MIN_FACTOR = 27  # density clamp for wall particles (dynamic boundary: rho >= rho0)
-N_PARAMS = 28
+P_WALL_VISC_FACTOR = 28  # viscous terms between fluid and no-slip walls are scaled by this
+N_PARAMS = 29
 
 # options: integer choices
 O_KERNEL = 0

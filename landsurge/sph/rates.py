@@ -19,7 +19,7 @@ from .layout import (
     DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_MASS, F_P, F_RHO, F_VX, F_VY, F_X, F_Y, FLUID,
     O_DIFFUSION, O_KERNEL, O_NCX, O_NCY, O_VISCOSITY, O_WALL, O_WALL_NO_SLIP, O_WALL_PRESSURE_CLAMP, O_XSPH,
     P_ALPHA, P_B, P_C0, P_CELL, P_DELTA, P_ETA2, P_GAMMA, P_GX, P_GY, P_H, P_KERNEL_NORM,
-    P_LJ_D, P_LJ_P1, P_LJ_P2, P_LJ_R0, P_NU, P_RHO0, P_XMIN, P_YMIN,
+    P_LJ_D, P_LJ_P1, P_LJ_P2, P_LJ_R0, P_NU, P_RHO0, P_WALL_VISC_FACTOR, P_XMIN, P_YMIN,
     R_AX, R_AY, R_DIV_R, R_DRHO, R_NEIGHBOURS, R_VISC_DT, R_XSPH_X, R_XSPH_Y,
     VISC_ARTIFICIAL, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL, WALL, WALL_ADAMI, WALL_DYNAMIC,
     WALL_LENNARD_JONES,
@@ -137,7 +137,8 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
                        Fourtakas et al. 2019, Comput. Fluids 190, eq. 13; fluid pairs only)
       Lennard-Jones    + D ((r0/r)^p1 - (r0/r)^p2) r_ij / r^2 for wall j within r0 (Monaghan 1994, eq. 4.6)
       XSPH             eps sum_j m_j/rho_ij (v_j - v_i) W_ij                     (Monaghan 1989, eq. 2.6)
-    Viscous terms act between fluid and walls only with the no-slip option (free slip otherwise).
+    Viscous terms act between fluid and walls only with the no-slip option (free slip otherwise), scaled by
+    the wall viscosity factor (DualSPHysics' ViscoBoundFactor).
     Wall particle i: the same momentum sum over fluid neighbours only (the fluid force on the wall per
     unit wall mass, for read-back) and, for dynamic walls, continuity (Crespo et al. 2007, CMC 5).
     Also the divergence of position (free-surface detection, Lee et al. 2008 J. Comput. Phys. 227) and the
@@ -169,7 +170,7 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
     diffusion = options[O_DIFFUSION]
     hydrostatic_diffusion = diffusion == DIFF_FOURTAKAS
     use_xsph = options[O_XSPH] != 0
-    no_slip = options[O_WALL_NO_SLIP] != 0
+    wall_visc = params[P_WALL_VISC_FACTOR] if options[O_WALL_NO_SLIP] != 0 else 0.0
     ncx = options[O_NCX]
     ncy = options[O_NCY]
     px = fields[F_X]
@@ -230,13 +231,13 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
                     drho += mj * vdotr * grad
                     pij = pri + ppress[j] / (rhoj * rhoj)
                     mu_term = h * vdotr / (r2 + eta2)
-                    viscous_pair = kj == FLUID and ki == FLUID or no_slip
-                    if use_artificial and vdotr < 0.0 and viscous_pair:
-                        pij -= alpha * c0 * mu_term * 2.0 / (rhoi + rhoj)
+                    visc_scale = 1.0 if kj == FLUID and ki == FLUID else wall_visc
+                    if use_artificial and vdotr < 0.0:
+                        pij -= visc_scale * alpha * c0 * mu_term * 2.0 / (rhoi + rhoj)
                     ax -= mj * pij * grad * dx
                     ay -= mj * pij * grad * dy
-                    if use_laminar and viscous_pair:
-                        lam = mj * 4.0 * nu * grad * r2 / ((rhoi + rhoj) * (r2 + eta2))
+                    if use_laminar:
+                        lam = visc_scale * mj * 4.0 * nu * grad * r2 / ((rhoi + rhoj) * (r2 + eta2))
                         ax += lam * dvx
                         ay += lam * dvy
                     if ki == FLUID:

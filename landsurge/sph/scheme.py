@@ -68,6 +68,7 @@ def build_scheme(solver, *, dx: float, spacing: float, rho0: float, c0: float, g
     params[L.P_XMAX] = domain.xmax
     params[L.P_YMAX] = domain.ymax
     params[L.P_DX] = dx
+    params[L.P_WALL_VISC_FACTOR] = solver.walls.viscosity_factor
 
     options = np.zeros(L.N_OPTIONS, dtype=np.int64)
     options[L.O_KERNEL] = kspec.kernel_id
