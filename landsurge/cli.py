@@ -73,13 +73,19 @@ def validate(out_dir, quick, presets):
 @click.option("--sizes", default="5000,20000,80000,300000", help="comma-separated fluid particle counts")
 @click.option("--steps", default=200, type=int, help="time steps per size")
 @click.option("--threads", default=None, type=int, help="numba threads (default: all cores)")
+@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE",
+              help="override a scene field, e.g. --set solver.kernel.h_over_dx=1.3")
 @click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="also write the table as CSV")
-def bench(sizes, steps, threads, out_file):
+def bench(sizes, steps, threads, assignments, out_file):
     """Dam-break throughput at several particle counts (compile time reported separately)."""
     from .bench import run_benchmark
 
-    table = run_benchmark([int(s) for s in sizes.split(",") if s], steps=steps, threads=threads)
+    try:
+        table = run_benchmark([int(s) for s in sizes.split(",") if s], steps=steps, threads=threads,
+                              overrides=list(assignments))
+    except SceneError as err:
+        _fail(str(err))
     click.echo(table.to_string(index=False))
     if out_file:
         table.to_csv(out_file, index=False)

@@ -314,6 +314,6 @@ def test_build_scheme_maps_names_and_constants():
     assert params[L.P_B] == pytest.approx(ph.b_coeff)
     assert params[L.P_LJ_D] == pytest.approx(ph.lj_d)
     assert params[L.P_ETA2] == pytest.approx(0.01 * h * h)
-    assert params[L.P_CELL] >= 2.0 * h
+    assert params[L.P_CELL] * options[L.O_CELL_REACH] >= 2.0 * h  # the scanned cells cover the support
     assert options[L.O_NCX] * params[L.P_CELL] >= DOMAIN.xmax - DOMAIN.xmin
     assert options[L.O_NCY] * params[L.P_CELL] >= DOMAIN.ymax - DOMAIN.ymin

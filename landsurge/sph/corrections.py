@@ -19,7 +19,7 @@ from numba import njit, prange
 
 from .kernels import kernel_shape
 from .layout import (
-    F_MASS, F_RHO, F_X, F_Y, FLUID, O_FREE_SURFACE_RESET, O_KERNEL, O_NCX, O_NCY, O_REINIT,
+    F_MASS, F_RHO, F_X, F_Y, FLUID, O_FREE_SURFACE_RESET, O_KERNEL, O_CELL_REACH, O_NCX, O_NCY, O_REINIT,
     P_FREE_SURFACE_DIV, P_H, P_KERNEL_NORM, P_RHO0, R_DIV_R, REINIT_MLS, REINIT_NONE,
 )
 from .rates import cell_rows
@@ -38,6 +38,7 @@ def reinitialise_density(fields, kind, n_active, cell_start, cell_end, params, o
     kernel_id = options[O_KERNEL]
     ncx = options[O_NCX]
     ncy = options[O_NCY]
+    reach = options[O_CELL_REACH]
     use_mls = method == REINIT_MLS
     for i in prange(n_active):
         new_rho[i] = fields[F_RHO, i]
@@ -48,12 +49,12 @@ def reinitialise_density(fields, kind, n_active, cell_start, cell_end, params, o
         cx, cy = cell_rows(xi, yi, params, options)
         if cx < 0:
             continue
-        lo = max(cx - 1, 0)
-        hi = min(cx + 1, ncx - 1)
+        lo = max(cx - reach, 0)
+        hi = min(cx + reach, ncx - 1)
         sum_mw = 0.0
         sum_vw = 0.0
         a00 = a01 = a02 = a11 = a12 = a22 = 0.0
-        for row in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
+        for row in range(max(cy - reach, 0), min(cy + reach, ncy - 1) + 1):
             for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
                 if kind[j] != FLUID:
                     continue
@@ -86,7 +87,7 @@ def reinitialise_density(fields, kind, n_active, cell_start, cell_end, params, o
                 beta1 = c01 / det
                 beta2 = c02 / det
                 total = 0.0
-                for row in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
+                for row in range(max(cy - reach, 0), min(cy + reach, ncy - 1) + 1):
                     for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
                         if kind[j] != FLUID:
                             continue

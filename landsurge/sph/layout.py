@@ -93,7 +93,8 @@ O_FREE_SURFACE_RESET = 9
 O_XSPH = 10
 O_WALL_PRESSURE_CLAMP = 11
 O_WALL_NO_SLIP = 12  # 1: viscous terms act between fluid and wall particles (no-slip); 0: free slip
-N_OPTIONS = 13
+O_CELL_REACH = 13  # a neighbour query scans (2 reach + 1)^2 cells of side 2.25h / reach
+N_OPTIONS = 14
 
 # option values
 VISC_NONE = 0

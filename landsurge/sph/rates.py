@@ -17,7 +17,7 @@ from numba import njit, prange
 from .kernels import kernel_shape, kernel_shape_derivative
 from .layout import (
     DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_MASS, F_P, F_RHO, F_VX, F_VY, F_X, F_Y, FLUID,
-    O_DIFFUSION, O_KERNEL, O_NCX, O_NCY, O_VISCOSITY, O_WALL, O_WALL_NO_SLIP, O_WALL_PRESSURE_CLAMP, O_XSPH,
+    O_CELL_REACH, O_DIFFUSION, O_KERNEL, O_NCX, O_NCY, O_VISCOSITY, O_WALL, O_WALL_NO_SLIP, O_WALL_PRESSURE_CLAMP, O_XSPH,
     P_ALPHA, P_B, P_C0, P_CELL, P_DELTA, P_ETA2, P_GAMMA, P_GX, P_GY, P_H, P_KERNEL_NORM,
     P_LJ_D, P_LJ_P1, P_LJ_P2, P_LJ_R0, P_NU, P_RHO0, P_WALL_VISC_FACTOR, P_XMIN, P_YMIN,
     R_AX, R_AY, R_DIV_R, R_DRHO, R_NEIGHBOURS, R_VISC_DT, R_XSPH_X, R_XSPH_Y,
@@ -81,6 +81,7 @@ def adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, op
     kernel_id = options[O_KERNEL]
     ncx = options[O_NCX]
     ncy = options[O_NCY]
+    reach = options[O_CELL_REACH]
     clamp = options[O_WALL_PRESSURE_CLAMP] != 0
     for i in prange(n_active):
         if kind[i] != WALL:
@@ -93,9 +94,9 @@ def adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, op
         sum_rx = 0.0
         sum_ry = 0.0
         if cx >= 0:
-            lo = max(cx - 1, 0)
-            hi = min(cx + 1, ncx - 1)
-            for row in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
+            lo = max(cx - reach, 0)
+            hi = min(cx + reach, ncx - 1)
+            for row in range(max(cy - reach, 0), min(cy + reach, ncy - 1) + 1):
                 for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
                     if kind[j] != FLUID:
                         continue
@@ -173,6 +174,7 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
     wall_visc = params[P_WALL_VISC_FACTOR] if options[O_WALL_NO_SLIP] != 0 else 0.0
     ncx = options[O_NCX]
     ncy = options[O_NCY]
+    reach = options[O_CELL_REACH]
     px = fields[F_X]
     py = fields[F_Y]
     pvx = fields[F_VX]
@@ -199,9 +201,9 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
         n_neigh = 0
         cx, cy = cell_rows(xi, yi, params, options)
         if cx >= 0:
-            lo = max(cx - 1, 0)
-            hi = min(cx + 1, ncx - 1)
-            for row in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
+            lo = max(cx - reach, 0)
+            hi = min(cx + reach, ncx - 1)
+            for row in range(max(cy - reach, 0), min(cy + reach, ncy - 1) + 1):
                 for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
                     dx = xi - px[j]
                     dy = yi - py[j]

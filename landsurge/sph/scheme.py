@@ -16,8 +16,10 @@ DIFFUSION_IDS = {"none": L.DIFF_NONE, "molteni": L.DIFF_MOLTENI, "fourtakas": L.
 REINIT_IDS = {"none": L.REINIT_NONE, "shepard": L.REINIT_SHEPARD, "mls": L.REINIT_MLS}
 
 # cells are wider than the 2h support so that one sort per step stays valid for both stages
-# (particles move at most 0.1 h per step, see engine.stable_time_step)
+# (particles move at most 0.1 h per step, see engine.stable_time_step); a query scans (2 CELL_REACH + 1)^2
+# cells of side CELL_OVER_H h / CELL_REACH: reach 2 scans 31.6 h^2 for the 12.6 h^2 support, reach 1 45.6 h^2
 CELL_OVER_H = 2.25
+CELL_REACH = 2
 
 
 @dataclass(frozen=True)
@@ -62,7 +64,7 @@ def build_scheme(solver, *, dx: float, spacing: float, rho0: float, c0: float, g
     params[L.P_DT_FIXED] = solver.integrator.dt_fixed_s or 0.0
     params[L.P_DT_MAX] = solver.integrator.dt_max_s
     params[L.P_FREE_SURFACE_DIV] = solver.free_surface.threshold
-    params[L.P_CELL] = CELL_OVER_H * h
+    params[L.P_CELL] = CELL_OVER_H * h / CELL_REACH
     params[L.P_XMIN] = domain.xmin
     params[L.P_YMIN] = domain.ymin
     params[L.P_XMAX] = domain.xmax
@@ -82,6 +84,7 @@ def build_scheme(solver, *, dx: float, spacing: float, rho0: float, c0: float, g
     options[L.O_XSPH] = int(solver.xsph.epsilon > 0.0)
     options[L.O_WALL_PRESSURE_CLAMP] = int(solver.walls.pressure_clamp)
     options[L.O_WALL_NO_SLIP] = int(solver.walls.slip == "no_slip")
+    options[L.O_CELL_REACH] = CELL_REACH
     ncx = int(np.ceil((domain.xmax - domain.xmin) / params[L.P_CELL]))
     ncy = int(np.ceil((domain.ymax - domain.ymin) / params[L.P_CELL]))
     options[L.O_NCX] = max(ncx, 1)
