@@ -93,7 +93,9 @@ class Simulation:
         columns = {"time_s": []}
         for probe in scene.probes:
             columns[probe.column] = []
-        energy_series, mass_series = [], []
+        energy_series = []
+        diagnostics = {"time_s": [], "dt_s": [], "step": [], "max_density_error": [], "energy_J_per_m": [],
+                       "max_speed_mps": [], "fluid_particles_removed": []}
         vtk = None
         next_snapshot = math.inf
         if snapshots and scene.output.snapshot_interval_s:
@@ -108,7 +110,7 @@ class Simulation:
         try:
             k = 0
             while True:
-                self._record(columns, energy_series)
+                self._record(columns, energy_series, diagnostics)
                 if vtk is not None and s.time_s >= next_snapshot - 1e-12:
                     self._snapshot(vtk)
                     next_snapshot += scene.output.snapshot_interval_s
@@ -138,14 +140,24 @@ class Simulation:
         energy = np.asarray(energy_series)
         summary = self._summary(status, run_time, compile_time, energy, e0)
         write_timeseries(out_dir, arrays)
+        write_timeseries(out_dir, {k: np.asarray(v, dtype=float) for k, v in diagnostics.items()}, stem="diagnostics")
         write_summary_json(out_dir / "summary.json", summary)
         return RunResult(out_dir=out_dir, summary=summary, columns=arrays)
 
-    def _record(self, columns, energy_series):
-        columns["time_s"].append(self.solver.time_s)
+    def _record(self, columns, energy_series, diagnostics):
+        s = self.solver
+        columns["time_s"].append(s.time_s)
         for name, value in self.sample_probes().items():
             columns[name].append(value)
-        energy_series.append(self.energy())
+        energy = self.energy()
+        energy_series.append(energy)
+        fluid = s.kind == L.FLUID
+        rho = s.fields[L.F_RHO, fluid]
+        for key, value in (("time_s", s.time_s), ("dt_s", s.dt_s), ("step", s.n_steps),
+                           ("max_density_error", float(np.max(np.abs(rho / self.params[L.P_RHO0] - 1.0))) if rho.size else 0.0),
+                           ("energy_J_per_m", energy), ("max_speed_mps", float(max_fluid_speed(s.fields, s.kind))),
+                           ("fluid_particles_removed", s.n_removed)):
+            diagnostics[key].append(value)
 
     def _snapshot(self, vtk):
         s = self.solver

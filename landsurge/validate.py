@@ -132,7 +132,7 @@ def health_measures(summary: dict, study: str) -> list[Measure]:
     return [
         Measure(study, "status", float(summary["status"] == "ok"), 1.0, 0.0, "ok", summary["status"] == "ok"),
         Measure(study, "energy rise max(E/E0) - 1", rise, 0.0, rise, "<= 0.01", rise <= 0.01),
-        Measure(study, "max |rho/rho0 - 1|", dens, 0.0, dens, "<= 0.03", dens <= 0.03),
+        Measure(study, "max abs(rho/rho0 - 1)", dens, 0.0, dens, "<= 0.03", dens <= 0.03),
         Measure(study, "particles accounted for", float(summary["fluid_particles_accounted"]), 1.0, 0.0, "all",
                 bool(summary["fluid_particles_accounted"])),
     ]

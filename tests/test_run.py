@@ -37,6 +37,11 @@ def test_run_writes_results(tmp_path):
     assert list(xlsx.columns) == list(frame.columns) and len(xlsx) == len(frame)
     for name in ("P1", "P2", "front"):
         assert (out / f"probe_{name}.png").stat().st_size > 10_000
+    diag = pd.read_csv(out / "diagnostics.csv")
+    assert list(diag.columns) == ["time_s", "dt_s", "step", "max_density_error", "energy_J_per_m", "max_speed_mps",
+                                  "fluid_particles_removed"]
+    assert len(diag) == len(frame) and diag["max_density_error"].max() <= summary["max_density_error"] + 1e-12
+    assert diag["step"].iloc[-1] == summary["n_steps"]
     pvd = (out / "particles.pvd").read_text()
     assert pvd.count("<DataSet") == 4  # t = 0, 0.1, 0.2, 0.3
 

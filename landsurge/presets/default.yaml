@@ -4,9 +4,10 @@
 kernel: {name: wendland_c2, h_over_dx: 2.0}
 lattice: square
 viscosity: {name: artificial, alpha: 0.01, nu_m2s: 1.0e-6}
-# c0 = sqrt(800 g H), twice the paper's sqrt(200 g H): the front of a dam break reaches 2 sqrt(gH), and the
-# paper's c0 lets the wall impact compress the water by 5-8 % (water hammer, d rho/rho ~ v/c0).
-eos: {gamma: 7.0, sound_speed_rule: paper, sound_speed_coefficient: 800.0}
+# c0 = sqrt(1000 g H), 2.24 times the paper's sqrt(200 g H): a dam-break front reaches 2 sqrt(gH), and with
+# the paper's c0 its wall impact compresses the water by 5-8 % (water hammer, d rho/rho ~ v/c0); with
+# sqrt(800 g H) the late plunging impacts still reach 3.2 %, with sqrt(1000 g H) 2.7 % (README, Validation).
+eos: {gamma: 7.0, sound_speed_rule: paper, sound_speed_coefficient: 1000.0}
 # no-slip walls with the fluid-wall viscous terms scaled by 0.25 (DualSPHysics' ViscoBoundFactor): full
 # artificial-viscosity friction slows the Zhou front too much (P1 onset 2.70-3.0), free slip makes the
 # Martin & Moyce front run 11 % ahead; 0.25 meets both (README, Validation).
