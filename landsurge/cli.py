@@ -1,7 +1,6 @@
 """The ``landsurge`` command line: run, validate, bench."""
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 

@@ -5,7 +5,6 @@ import json
 import math
 from pathlib import Path
 
-import numpy as np
 
 from .output.files import read_timeseries
 from .output.plots import plot_probe
@@ -58,8 +57,3 @@ def plot_probes(out_dir) -> list[Path]:
                    title=f"{scene.name}: {probe.name} (dx = {scene.resolution.dx_m:g} m)", normalise=normalise)
         written.append(path)
     return written
-
-
-def finite(values) -> np.ndarray:
-    values = np.asarray(values, dtype=float)
-    return values[np.isfinite(values)]

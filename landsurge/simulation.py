@@ -19,6 +19,7 @@ from . import __version__
 from .output.files import write_summary_json, write_timeseries
 from .scene import Scene
 from .sph import layout as L
+from .sph.corrections import free_surface_mask
 from .sph.diagnostics import max_fluid_speed, probe_pressure, surface_elevation, total_energy, water_front
 from .sph.engine import S_DT_CAPPED_STEPS, S_DT_MAX_SEEN, S_DT_MIN
 from .sph.scheme import build_scheme
@@ -168,7 +169,7 @@ class Simulation:
             "velocity": np.stack([f[L.F_VX, keep], f[L.F_VY, keep]], axis=1),
             "speed": speed, "pressure": f[L.F_P, keep], "density": f[L.F_RHO, keep],
             "kind": s.kind[keep], "id": s.pid[keep],
-            "free_surface": (s.rates[L.R_DIV_R, keep] < self.scene.solver.free_surface.threshold)
+            "free_surface": free_surface_mask(s.rates[L.R_DIV_R, keep], self.scene.solver.free_surface.threshold)
             & (s.kind[keep] == L.FLUID),
         })
 

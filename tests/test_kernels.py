@@ -76,3 +76,14 @@ def test_matches_literature_formulas(name):
     # normalisation constant alpha_D = c / h^2 as registered
     assert KERNELS[name].normalisation * kernel_shape(0.0, KERNELS[name].kernel_id) / h**2 == pytest.approx(
         float(naive.kernel_w(0.0, h, name)), rel=1e-14)
+
+
+@pytest.mark.parametrize("name", sorted(KERNELS))
+def test_derivative_over_q_matches_derivative(name):
+    """The division-free form used in the pair loop equals f'(q)/q."""
+    from landsurge.sph.kernels import kernel_shape_derivative, kernel_shape_derivative_over_q
+
+    kid = KERNELS[name].kernel_id
+    for q in np.linspace(0.01, 2.2, 97):
+        assert kernel_shape_derivative_over_q(q, kid) * q == pytest.approx(kernel_shape_derivative(q, kid), rel=1e-12,
+                                                                            abs=1e-15)

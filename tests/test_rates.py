@@ -272,7 +272,6 @@ def test_filters_reproduce_uniform_and_linear_density():
         solver = solver_config("wendland_c2", walls="dynamic", reinit=method)
         params, options, h, ph = scheme(solver)
         fields, kind, body = make_particles(4, n_removed=0)
-        fluid = kind == L.FLUID
         x, y = fields[L.F_X], fields[L.F_Y]
         # volumes fixed, density linear in y: m = rho V
         rho_lin = RHO0 * (1.0 + 0.02 * (y - 0.05) / 0.1 + 0.01 * x / 0.1)

@@ -1,5 +1,4 @@
 """Bad input stops before any work, naming the file, the field and the allowed range."""
-import json
 import subprocess
 import sys
 

@@ -4,7 +4,6 @@ The CI set runs the default preset at the resolution the targets are stated for 
 H/dx = 40) and the still tank at H/dx = 20.  Runs marked ``validation`` (the still tank at H/dx = 40,
 the seed preset) are excluded by default: ``pytest -m validation``.
 """
-import json
 
 import numpy as np
 import pytest

@@ -91,6 +91,23 @@ def kernel_shape_derivative(q, kernel_id):
     return -0.75 * b * b
 
 
+@njit(cache=True, inline="always")
+def kernel_shape_derivative_over_q(q, kernel_id):
+    """f'(q) / q for 0 < q < 2 (zero beyond), so that (1/r) dW/dr = alpha_D / h^2 * f'(q)/q without dividing by r
+    where the kernel allows it (Wendland C2: -5 (1 - q/2)^3; cubic spline, q < 1: -3 + 9/4 q)."""
+    if q >= 2.0:
+        return 0.0
+    if kernel_id == KERNEL_WENDLAND_C2:
+        a = 1.0 - 0.5 * q
+        return -5.0 * a * a * a
+    if kernel_id == KERNEL_QUADRATIC:
+        return 0.375 - 0.75 / q
+    if q < 1.0:
+        return -3.0 + 2.25 * q
+    b = 2.0 - q
+    return -0.75 * b * b / q
+
+
 def kernel_value(r, h, name):
     """W(r, h) for a registered kernel (Python-level helper for tests and probes)."""
     spec = kernel_spec(name)

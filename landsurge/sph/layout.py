@@ -32,7 +32,9 @@ F_VX0 = 10
 F_VY0 = 11
 F_RHO0 = 12
 F_P = 13  # pressure from the equation of state (Adami walls: extrapolated)
-N_FIELDS = 14
+F_P_OVER_RHO2 = 14  # p / rho^2 and m / rho, computed once per evaluation for the pair loop
+F_VOLUME = 15
+N_FIELDS = 16
 # fields carried when particles are re-sorted (the start-of-step copies are not needed across steps)
 N_SORTED_FIELDS = 8
 
@@ -75,9 +77,8 @@ P_DX = 23
 P_LJ_P1 = 24
 P_LJ_P2 = 25
 P_DT_MAX = 26
-P_RHO_MIN_FACTOR = 27  # density clamp for wall particles (dynamic boundary: rho >= rho0)
-P_WALL_VISC_FACTOR = 28  # viscous terms between fluid and no-slip walls are scaled by this
-N_PARAMS = 29
+P_WALL_VISC_FACTOR = 27  # viscous terms between fluid and no-slip walls are scaled by this
+N_PARAMS = 28
 
 # options: integer choices
 O_KERNEL = 0

@@ -14,9 +14,10 @@ import math
 
 from numba import njit, prange
 
-from .kernels import kernel_shape, kernel_shape_derivative
+from .kernels import kernel_shape, kernel_shape_derivative_over_q
 from .layout import (
-    DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_MASS, F_P, F_RHO, F_VX, F_VY, F_X, F_Y, FLUID,
+    DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_MASS, F_P, F_P_OVER_RHO2, F_RHO, F_VOLUME, F_VX, F_VY, F_X, F_Y,
+    FLUID,
     O_CELL_REACH, O_DIFFUSION, O_KERNEL, O_NCX, O_NCY, O_VISCOSITY, O_WALL, O_WALL_NO_SLIP, O_WALL_PRESSURE_CLAMP, O_XSPH,
     P_ALPHA, P_B, P_C0, P_CELL, P_DELTA, P_ETA2, P_GAMMA, P_GX, P_GY, P_H, P_KERNEL_NORM,
     P_LJ_D, P_LJ_P1, P_LJ_P2, P_LJ_R0, P_NU, P_RHO0, P_WALL_VISC_FACTOR, P_XMIN, P_YMIN,
@@ -149,7 +150,7 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
     inv_h = 1.0 / h
     support2 = 4.0 * h * h
     w_norm = params[P_KERNEL_NORM]
-    grad_norm = w_norm * inv_h
+    grad_norm = w_norm * inv_h * inv_h  # (1/r) dW/dr = alpha_D/h^2 f'(q)/q
     c0 = params[P_C0]
     alpha = params[P_ALPHA]
     nu = params[P_NU]
@@ -181,7 +182,11 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
     pvy = fields[F_VY]
     prho = fields[F_RHO]
     pmass = fields[F_MASS]
-    ppress = fields[F_P]
+    p_rho2 = fields[F_P_OVER_RHO2]
+    pvol = fields[F_VOLUME]
+    for i in prange(n_active):
+        p_rho2[i] = fields[F_P, i] / (prho[i] * prho[i])
+        pvol[i] = pmass[i] / prho[i]
     for i in prange(n_active):
         ki = kind[i]
         xi = px[i]
@@ -190,7 +195,7 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
         vyi = pvy[i]
         rhoi = prho[i]
         mi = pmass[i]
-        pri = ppress[i] / (rhoi * rhoi)
+        pri = p_rho2[i]
         drho = 0.0
         ax = 0.0
         ay = 0.0
@@ -224,29 +229,30 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
                             ay += f * dy
                         continue
                     q = r * inv_h
-                    grad = grad_norm * kernel_shape_derivative(q, kernel_id) / r
+                    grad = grad_norm * kernel_shape_derivative_over_q(q, kernel_id)
                     mj = pmass[j]
                     rhoj = prho[j]
                     dvx = vxi - pvx[j]
                     dvy = vyi - pvy[j]
                     vdotr = dvx * dx + dvy * dy
                     drho += mj * vdotr * grad
-                    pij = pri + ppress[j] / (rhoj * rhoj)
-                    mu_term = h * vdotr / (r2 + eta2)
+                    pij = pri + p_rho2[j]
+                    inv_r2 = 1.0 / (r2 + eta2)
+                    mu_term = h * vdotr * inv_r2
                     visc_scale = 1.0 if kj == FLUID and ki == FLUID else wall_visc
                     if use_artificial and vdotr < 0.0:
                         pij -= visc_scale * alpha * c0 * mu_term * 2.0 / (rhoi + rhoj)
                     ax -= mj * pij * grad * dx
                     ay -= mj * pij * grad * dy
                     if use_laminar:
-                        lam = visc_scale * mj * 4.0 * nu * grad * r2 / ((rhoi + rhoj) * (r2 + eta2))
+                        lam = visc_scale * mj * 4.0 * nu * grad * r2 * inv_r2 / (rhoi + rhoj)
                         ax += lam * dvx
                         ay += lam * dvy
                     if ki == FLUID:
                         abs_mu = abs(mu_term)
                         if abs_mu > visc_dt:
                             visc_dt = abs_mu
-                        vol_j = mj / rhoj
+                        vol_j = pvol[j]
                         div_r -= vol_j * grad * r2
                         n_neigh += 1
                         if kj == FLUID:
@@ -254,7 +260,7 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
                                 psi = rhoi - rhoj
                                 if hydrostatic_diffusion:
                                     psi -= rho_h_coeff * (gx * dx + gy * dy)
-                                drho += delta_hc0 * 2.0 * psi * grad * r2 / (r2 + eta2) * vol_j
+                                drho += delta_hc0 * 2.0 * psi * grad * r2 * inv_r2 * vol_j
                             if use_xsph:
                                 w = w_norm * kernel_shape(q, kernel_id)
                                 coef = mj * 2.0 / (rhoi + rhoj) * w
