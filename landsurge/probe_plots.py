@@ -44,16 +44,18 @@ def plot_probes(out_dir) -> list[Path]:
         if probe.column not in frame:
             continue
         exps = [e for e in scene.experiments if e.probe == probe.name]
-        experiment, normalise, label = None, None, "experiment"
+        experiment, normalise, label, extra = None, None, "experiment", []
         if exps:
             exp = exps[0]
             experiment = experiment_in_si(exp, scene)
             tf, vf, tl, vl = scalings(exp, scene)
             normalise = {"time_factor": tf, "value_factor": vf, "x_label": tl, "y_label": f"{probe.name}: {vl}"}
             label = exp.label
+            extra = [(*experiment_in_si(e, scene), e.label) for e in exps[1:]]
         path = out_dir / f"probe_{probe.name}.png"
         plot_probe(frame["time_s"].to_numpy(), frame[probe.column].to_numpy(dtype=float), name=probe.name,
                    unit=probe.unit, out_png=path, experiment=experiment, experiment_label=label,
-                   title=f"{scene.name}: {probe.name} (dx = {scene.resolution.dx_m:g} m)", normalise=normalise)
+                   title=f"{scene.name}: {probe.name} (dx = {scene.resolution.dx_m:g} m)", normalise=normalise,
+                   extra_experiments=extra)
         written.append(path)
     return written

@@ -312,3 +312,23 @@ def test_unknown_dataset_lists_available():
         validation_data.load_dataset("no_such_data")
     with pytest.raises(FileNotFoundError):
         validation_data.dataset_header("../README.md")
+
+
+def test_probe_plot_overlays_every_experiment_of_a_probe(tmp_path):
+    """Martin & Moyce's scene lists two data sets for its front probe: both appear (red markers for the second)."""
+    import json
+    from pathlib import Path
+
+    import matplotlib.image as mpimg
+
+    from landsurge.probe_plots import plot_probes
+    from landsurge.scene import load_scene
+
+    scene = load_scene(Path(__file__).resolve().parent.parent / "studies" / "dam_break_martin_moyce.yaml")
+    (tmp_path / "scene.json").write_text(json.dumps(scene.model_dump(mode="json")))
+    t = np.linspace(0.0, 0.18, 50)
+    files.write_timeseries(tmp_path, {"time_s": t, "front_m": 0.05715 * (1.0 + 15.0 * t)})
+    (png,) = plot_probes(tmp_path)
+    image = mpimg.imread(png)[..., :3]
+    red = (image[..., 0] > 0.75) & (image[..., 1] < 0.3) & (image[..., 2] < 0.3)
+    assert red.sum() > 50

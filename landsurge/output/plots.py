@@ -9,7 +9,7 @@ worker processes and interactive sessions alike. PNGs are written atomically.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +20,8 @@ from landsurge.output.files import TIME_COLUMN, atomic_path
 
 SIMULATION_COLOR = "tab:blue"
 EXPERIMENT_COLOR = "black"
+EXTRA_COLOR = "tab:red"
+EXTRA_MARKERS = ("s", "^", "D", "v")
 DPI = 150
 PROBE_FIGSIZE_IN = (7.0, 4.0)
 GRID_PANEL_HEIGHT_IN = 2.2
@@ -39,8 +41,11 @@ def plot_probe(
     title: str | None = None,
     x_label: str = "time [s]",
     normalise: Mapping | None = None,
+    extra_experiments: Sequence[tuple[np.ndarray, np.ndarray, str]] = (),
 ) -> Path:
     """Plot one probe signal (line) and optionally the experiment (markers) to a PNG.
+
+    ``extra_experiments`` adds further data sets ``(t, v, label)`` with their own marker shapes.
 
     ``experiment`` is ``(t_exp, v_exp)`` in the same units as ``(time_s, values)``.
     ``normalise`` draws dimensionless axes: a dict with ``time_factor`` and
@@ -70,6 +75,9 @@ def plot_probe(
             color=EXPERIMENT_COLOR,
             label=experiment_label,
         )
+    for (t_exp, v_exp, label), marker in zip(extra_experiments, EXTRA_MARKERS):
+        ax.plot(np.asarray(t_exp) * scale["time_factor"], np.asarray(v_exp) * scale["value_factor"],
+                linestyle="none", marker=marker, markersize=4, markerfacecolor="none", color=EXTRA_COLOR, label=label)
     _decorate(ax, x_label=scale["x_label"], y_label=scale["y_label"], title=title or name)
     ax.legend(loc="best")
     return _save_png(fig, out_png)
