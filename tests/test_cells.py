@@ -4,7 +4,7 @@ import pytest
 
 from landsurge.sph.cells import CellGrid, count_neighbours_cells, permute_ints, permute_rows, sort_by_cell
 from landsurge.sph.layout import FLUID, REMOVED, WALL
-from landsurge.sph.scheme import CELL_OVER_H
+from landsurge.sph.scheme import CELL_OVER_H, CELL_REACH
 
 
 def random_particles(rng, n, box, removed_fraction=0.1, outside=0):
@@ -56,8 +56,10 @@ def check_sort(x, y, kind, grid, order, n_active):
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-@pytest.mark.parametrize("cell_over_h", [CELL_OVER_H, 2.0, 3.1])
-def test_sort_and_neighbour_counts_match_brute_force(seed, cell_over_h):
+@pytest.mark.parametrize("cell_over_h,reach", [(CELL_OVER_H / CELL_REACH, CELL_REACH), (CELL_OVER_H, 1), (2.0, 1),
+                                               (3.1, 1), (1.0, 2)])
+def test_sort_and_neighbour_counts_match_brute_force(seed, cell_over_h, reach):
+    """Counting sort and the (2 reach + 1)^2-cell scan (the solver's: CELL_OVER_H / CELL_REACH, CELL_REACH)."""
     rng = np.random.default_rng(seed)
     h = 0.013
     box = (-0.05, 0.02, 0.21, 0.17)
@@ -69,7 +71,7 @@ def test_sort_and_neighbour_counts_match_brute_force(seed, cell_over_h):
 
     xs, ys = x[order], y[order]
     counts = count_neighbours_cells(xs, ys, n_active, 2.0 * h, grid.xmin, grid.ymin, grid.cell_size,
-                                    grid.ncx, grid.ncy, grid.cell_start, grid.cell_end)
+                                    grid.ncx, grid.ncy, grid.cell_start, grid.cell_end, reach)
     expected = brute_force_counts(xs[:n_active], ys[:n_active], 2.0 * h)
     assert counts.shape == (n_active,)
     assert expected.sum() > 2 * n_active  # the test exercises real neighbourhoods

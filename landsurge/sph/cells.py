@@ -82,18 +82,19 @@ def permute_ints(values, order, scratch):
 
 
 @njit(cache=True)
-def neighbour_ranges(x, y, xmin, ymin, cell_size, ncx, ncy, cell_start, cell_end, ranges):
-    """Fill ranges[3, 2] with the contiguous particle index ranges of the 3x3 cells around (x, y).
+def neighbour_ranges(x, y, xmin, ymin, cell_size, ncx, ncy, cell_start, cell_end, reach, ranges):
+    """Fill ranges[2 reach + 1, 2] with the contiguous particle index ranges of the rows of
+    (2 reach + 1)^2 cells around (x, y), the scan the solver's rate loops make (options[O_CELL_REACH]).
 
     Returns the number of valid rows (0 when the point is outside the grid).
     """
     cx, cy = cell_of(x, y, xmin, ymin, cell_size, ncx, ncy)
     if cx < 0:
         return 0
-    lo = max(cx - 1, 0)
-    hi = min(cx + 1, ncx - 1)
+    lo = max(cx - reach, 0)
+    hi = min(cx + reach, ncx - 1)
     m = 0
-    for row in range(max(cy - 1, 0), min(cy + 1, ncy - 1) + 1):
+    for row in range(max(cy - reach, 0), min(cy + reach, ncy - 1) + 1):
         ranges[m, 0] = cell_start[row * ncx + lo]
         ranges[m, 1] = cell_end[row * ncx + hi]
         m += 1
@@ -101,13 +102,14 @@ def neighbour_ranges(x, y, xmin, ymin, cell_size, ncx, ncy, cell_start, cell_end
 
 
 @njit(cache=True)
-def count_neighbours_cells(x, y, n_active, radius, xmin, ymin, cell_size, ncx, ncy, cell_start, cell_end):
-    """Number of particles within ``radius`` (excluding self) for each sorted particle, via the cells."""
+def count_neighbours_cells(x, y, n_active, radius, xmin, ymin, cell_size, ncx, ncy, cell_start, cell_end, reach=1):
+    """Number of particles within ``radius`` (excluding self) for each sorted particle, via the cells
+    (valid while radius <= reach * cell_size)."""
     out = np.zeros(n_active, dtype=np.int64)
-    ranges = np.empty((3, 2), dtype=np.int64)
+    ranges = np.empty((2 * reach + 1, 2), dtype=np.int64)
     r2max = radius * radius
     for i in range(n_active):
-        m = neighbour_ranges(x[i], y[i], xmin, ymin, cell_size, ncx, ncy, cell_start, cell_end, ranges)
+        m = neighbour_ranges(x[i], y[i], xmin, ymin, cell_size, ncx, ncy, cell_start, cell_end, reach, ranges)
         for row in range(m):
             for j in range(ranges[row, 0], ranges[row, 1]):
                 if j != i:
