@@ -47,6 +47,15 @@ def run(scene_file, out_dir, dx_m, t_end_s, assignments, progress):
     click.echo(f"{scene.name}: {s['status']}; {s['n_fluid_particles']} fluid + {s['n_wall_particles']} wall particles, "
                f"{s['n_steps']} steps to t = {s['simulated_time_s']:.4g} s in {s['run_time_s']:.1f} s "
                f"(+{s['compile_time_s']:.1f} s compile); results in {result.out_dir}")
+    if "max_slide_speed_mps" in s:
+        def fmt(key, unit):
+            value = s.get(key)
+            return "n/a" if value is None else f"{value:.3g} {unit}"
+        click.echo(f"  slide: max speed {fmt('max_slide_speed_mps', 'm/s')} at {fmt('time_of_max_slide_speed_s', 's')}, "
+                   f"distance {fmt('slide_distance_m', 'm')}, impact speed {fmt('impact_speed_mps', 'm/s')}; "
+                   f"wave: max amplitude {fmt('max_wave_amplitude_m', 'm')} at x = {fmt('x_of_max_wave_amplitude_m', 'm')}, "
+                   f"max height {fmt('max_wave_height_m', 'm')}, max run-up {fmt('max_runup_m', 'm')}; "
+                   f"fluid inside slide {s['fluid_particles_inside_slide']}, below ground {s['fluid_particles_below_ground']}")
     if not result.ok:
         sys.exit(1)
 

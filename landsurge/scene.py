@@ -64,6 +64,9 @@ class WallConfig(Strict):
     lj_strength_coefficient: float = Field(5.0, gt=0.0, le=100.0, description="Lennard-Jones D = coefficient * g * H")
     lj_p1: float = Field(12.0, gt=0.0, le=24.0)
     lj_p2: float = Field(4.0, gt=0.0, le=24.0)
+    contact_distance_factor: Optional[float] = Field(
+        None, ge=0.5, le=1.0, description="dummy/dynamic walls: a Lennard-Jones contact repulsion acts on fluid "
+        "closer than this many spacings to a wall particle; None: off in tanks, 0.85 in valley scenes")
 
 
 class DiffusionConfig(Strict):
@@ -129,7 +132,64 @@ class WaterBlock(Strict):
 
 class WaterConfig(Strict):
     density_kgm3: float = Field(1000.0, ge=500.0, le=2000.0)
-    blocks: list[WaterBlock] = Field(min_length=1)
+    blocks: list[WaterBlock] = Field([], description="water columns of a tank scene (a valley fills to its level)")
+
+
+class ValleyConfig(Strict):
+    """A valley or reservoir cross-section: ground polyline from the slide's bank to the far bank."""
+
+    profile_m: list[tuple[float, float]] = Field(min_length=2, description="(x, z) ground points, x not decreasing")
+    water_level_m: float = Field(description="still-water level z; fills the valley below it between the banks")
+    corner_radius_m: float = Field(0.0, ge=0.0, le=1.0e4, description="fillet radius at the profile's kinks")
+
+
+class PrescribedConfig(Strict):
+    file: str = Field(description="CSV or xlsx with the slide's distance along the ground against time")
+    time_column: str = "time_s"
+    position_column: str = "s_m"
+
+
+class SlideConfig(Strict):
+    kind: Literal["rigid", "soil"] = "rigid"
+    mode: Literal["computed-empirical", "computed-coupled", "prescribed"] = "computed-coupled"
+    shape: Literal["rectangle", "wedge", "polygon"] = "rectangle"
+    length_m: Optional[float] = Field(None, gt=0.0, le=1.0e4, description="base length along the ground")
+    thickness_m: Optional[float] = Field(None, gt=0.0, le=1.0e4, description="height above the base")
+    apex_fraction: float = Field(0.5, ge=0.0, le=1.0, description="wedge apex position along the base")
+    vertices_m: Optional[list[tuple[float, float]]] = Field(
+        None, min_length=3, description="polygon (xi along the base from the rear, eta above it)")
+    density_kgm3: float = Field(2000.0, ge=100.0, le=20000.0)
+    friction_angle_deg: Optional[float] = Field(None, ge=0.0, lt=90.0)
+    friction_coefficient: Optional[float] = Field(None, ge=0.0, le=10.0)
+    drag_coefficient: float = Field(1.0, ge=0.0, le=100.0)
+    added_mass_coefficient: float = Field(1.0, ge=0.0, le=100.0)
+    start_s_m: float = Field(0.0, ge=0.0, description="arc length of the slide's rear along the profile at t = 0")
+    initial_speed_mps: float = Field(0.0, ge=0.0, le=500.0)
+    slices: int = Field(40, ge=2, le=2000, description="slices of a soil slide")
+    prescribed: Optional[PrescribedConfig] = None
+
+    @model_validator(mode="after")
+    def _complete(self):
+        if self.shape in ("rectangle", "wedge") and (self.length_m is None or self.thickness_m is None):
+            raise ValueError(f"a {self.shape} slide needs length_m and thickness_m (> 0 m)")
+        if self.shape == "polygon" and self.vertices_m is None:
+            raise ValueError("a polygon slide needs vertices_m: [[xi, eta], ...] with its base on eta = 0")
+        if self.friction_angle_deg is not None and self.friction_coefficient is not None:
+            raise ValueError("give friction_angle_deg or friction_coefficient, not both")
+        if self.mode == "prescribed" and self.prescribed is None:
+            raise ValueError("mode 'prescribed' needs prescribed: {file: ..., time_column, position_column}")
+        return self
+
+    @property
+    def mu(self) -> float:
+        if self.friction_coefficient is not None:
+            return float(self.friction_coefficient)
+        return math.tan(math.radians(self.friction_angle_deg or 0.0))
+
+
+class GaugeConfig(Strict):
+    name: str = Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$", max_length=40)
+    x_m: float
 
 
 class ResolutionConfig(Strict):
@@ -180,6 +240,7 @@ class ExperimentConfig(Strict):
 
 class OutputConfig(Strict):
     snapshot_interval_s: Optional[float] = Field(None, gt=0.0, description="VTK particle snapshots (None: off)")
+    snapshot_times_s: list[float] = Field([], description="times of the particle snapshot figures (PNG)")
     progress: bool = True
 
 
@@ -188,8 +249,11 @@ class Scene(Strict):
     description: str = ""
     preset: Literal["default", "seed"] = "default"
     gravity_mps2: float = Field(9.81, gt=0.0, le=100.0)
-    tank: TankConfig
-    water: WaterConfig
+    tank: Optional[TankConfig] = None
+    valley: Optional[ValleyConfig] = None
+    slide: Optional[SlideConfig] = None
+    gauges: list[GaugeConfig] = []
+    water: WaterConfig = WaterConfig()
     resolution: ResolutionConfig
     time: TimeConfig
     solver: SolverConfig = SolverConfig()
@@ -197,9 +261,21 @@ class Scene(Strict):
     experiments: list[ExperimentConfig] = []
     output: OutputConfig = OutputConfig()
 
+    @model_validator(mode="after")
+    def _one_geometry(self):
+        if (self.tank is None) == (self.valley is None):
+            raise ValueError("a scene needs exactly one of tank (with water.blocks) or valley (a ground profile)")
+        if self.tank is not None and not self.water.blocks:
+            raise ValueError("a tank scene needs water.blocks (at least one)")
+        if self.slide is not None and self.valley is None:
+            raise ValueError("a slide needs a valley profile to slide on")
+        return self
+
     @property
     def water_depth_m(self) -> float:
         """Largest initial water depth H (used by the sound-speed rule and the Lennard-Jones strength)."""
+        if self.valley is not None:
+            return self.valley.water_level_m - min(z for _, z in self.valley.profile_m)
         return max(b.y_max_m - b.y_min_m for b in self.water.blocks)
 
     def sound_speed_mps(self) -> float:
@@ -287,7 +363,10 @@ def scene_from_dict(data: dict, source: str = "<scene>", overrides: Optional[lis
         scene = Scene.model_validate(data)
     except ValidationError as err:
         raise SceneError(format_validation_error(source, err)) from None
-    check_geometry(scene, source)
+    if scene.valley is not None:
+        check_valley(scene, source)
+    else:
+        check_geometry(scene, source)
     return scene
 
 
@@ -299,6 +378,10 @@ def load_scene(path, overrides: Optional[list[str]] = None) -> Scene:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
         raise SceneError(f"{path}: not valid YAML: {err}") from None
+    # a prescribed-motion file is found next to the scene file
+    presc = ((data or {}).get("slide") or {}).get("prescribed") if isinstance(data, dict) else None
+    if isinstance(presc, dict) and isinstance(presc.get("file"), str) and not Path(presc["file"]).is_absolute():
+        presc["file"] = str((path.parent / presc["file"]).resolve())
     return scene_from_dict(data, str(path), overrides)
 
 
@@ -336,3 +419,75 @@ def check_geometry(scene: Scene, source: str) -> None:
         if exp.probe not in names:
             raise SceneError(f"{source}: field experiments.{k}.probe: no probe named {exp.probe!r} "
                              f"(probes: {', '.join(sorted(names)) or 'none'})")
+
+
+# over a concave bend of radius R a soil layer at height eta moves out to eta' = 2 eta / (1 + sqrt(1 - 2 eta/R))
+# (area kept); at R = 4 thicknesses its top stretches by 17 %, at R = 2 by 60 %, which opens its boundary
+# particle rows and let water in (a 0.35 m soil wedge on a 0.75 m bend, dx = 0.05 m)
+SOIL_RADIUS_OVER_THICKNESS = 4.0
+
+
+def check_valley(scene: Scene, source: str) -> None:
+    """Profile usable as a path, water held between its banks, slide on the profile and resolvable."""
+    from .landslide.path import GroundPath, PathError
+
+    valley = scene.valley
+    dx = scene.resolution.dx_m
+    try:
+        path = GroundPath(valley.profile_m, valley.corner_radius_m)
+    except PathError as err:
+        raise SceneError(f"{source}: field valley.profile_m: {err}") from None
+    zs = [z for _, z in valley.profile_m]
+    level = valley.water_level_m
+    if not (min(zs) < level < min(zs[0], zs[-1])):
+        raise SceneError(f"{source}: field valley.water_level_m: {level} m must lie above the lowest ground point "
+                         f"({min(zs):g} m) and below both ends of the profile ({zs[0]:g} m, {zs[-1]:g} m), so that "
+                         f"the banks hold the water (allowed {min(zs):g} < water_level_m < {min(zs[0], zs[-1]):g})")
+    depth = level - min(zs)
+    if depth < 4.0 * dx:
+        raise SceneError(f"{source}: field resolution.dx_m: {dx} m is too coarse for {depth:g} m of water; "
+                         f"allowed dx_m <= {depth / 4.0:g} m (at least 4 particles in the depth)")
+    xs = [x for x, _ in valley.profile_m]
+    for k, gauge in enumerate(scene.gauges):
+        if not (xs[0] < gauge.x_m < xs[-1]):
+            raise SceneError(f"{source}: field gauges.{k}.x_m: {gauge.x_m} m outside the profile "
+                             f"(allowed {xs[0]:g} < x_m < {xs[-1]:g})")
+    names = [g.name for g in scene.gauges]
+    if len(set(names)) != len(names):
+        raise SceneError(f"{source}: field gauges: duplicate gauge names {names}")
+    if scene.time.output_interval_s > scene.time.t_end_s:
+        raise SceneError(f"{source}: field time.output_interval_s: {scene.time.output_interval_s} s exceeds "
+                         f"time.t_end_s = {scene.time.t_end_s} s (allowed 0 < output_interval_s <= t_end_s)")
+    slide = scene.slide
+    if slide is None:
+        return
+    shape = slide_shape(slide)
+    if shape.area_m2 <= 0.0 or abs(float(min(shape.eta))) > 1e-9:
+        raise SceneError(f"{source}: field slide.vertices_m: the polygon needs a positive area and its base on eta = 0 "
+                         f"(lowest eta {min(shape.eta):g})")
+    if slide.start_s_m + shape.length_m > path.length_m:
+        raise SceneError(f"{source}: field slide.start_s_m: {slide.start_s_m} m puts the slide's front beyond the "
+                         f"end of the profile (allowed 0 <= start_s_m <= {path.length_m - shape.length_m:g} m)")
+    if shape.thickness_m < 2.0 * dx:
+        raise SceneError(f"{source}: field resolution.dx_m: {dx} m is too coarse for a slide {shape.thickness_m:g} m "
+                         f"thick; allowed dx_m <= {shape.thickness_m / 2.0:g} m (at least 2 particles across)")
+    if slide.kind == "soil" and path.min_radius_m < SOIL_RADIUS_OVER_THICKNESS * shape.thickness_m:
+        raise SceneError(f"{source}: field valley.corner_radius_m: a soil slide {shape.thickness_m:g} m thick needs "
+                         f"bends of radius >= {SOIL_RADIUS_OVER_THICKNESS * shape.thickness_m:g} m "
+                         f"({SOIL_RADIUS_OVER_THICKNESS:g} thicknesses) to follow the ground without folding; "
+                         f"the tightest bend is {path.min_radius_m:g} m (raise corner_radius_m, or lengthen the "
+                         f"profile's segments)")
+    if slide.mode == "prescribed":
+        p = Path(slide.prescribed.file)
+        if not p.is_file():
+            raise SceneError(f"{source}: field slide.prescribed.file: {p} not found")
+
+
+def slide_shape(slide: SlideConfig):
+    from .landslide.body import SlideShape
+
+    if slide.shape == "rectangle":
+        return SlideShape.rectangle(slide.length_m, slide.thickness_m)
+    if slide.shape == "wedge":
+        return SlideShape.wedge(slide.length_m, slide.thickness_m, slide.apex_fraction)
+    return SlideShape.polygon(slide.vertices_m)

@@ -134,9 +134,7 @@ class Simulation:
         finally:
             if bar is not None:
                 bar.close()
-        if s.status_code != L.STATUS_RUNNING:
-            status = (f"diverged at step {s.n_steps}, t = {s.time_s:.6g} s: check '{L.STATUS_NAMES[s.status_code]}' "
-                      f"failed (particle {s.status_particle})")
+        status = divergence_status(s) or status
         arrays = {name: np.asarray(v, dtype=float) for name, v in columns.items()}
         energy = np.asarray(energy_series)
         summary = self._summary(status, run_time, compile_time, energy, e0)
@@ -209,6 +207,14 @@ class Simulation:
             "landsurge_version": __version__,
             "machine": platform.platform(),
         }
+
+
+def divergence_status(solver) -> str | None:
+    """The message of a run the solver's checks stopped (which step, time, check and particle), else None."""
+    if solver.status_code == L.STATUS_RUNNING:
+        return None
+    return (f"diverged at step {solver.n_steps}, t = {solver.time_s:.6g} s: check "
+            f"'{L.STATUS_NAMES[solver.status_code]}' failed (particle {solver.status_particle})")
 
 
 def _progress_bar(total, show, name):

@@ -85,3 +85,41 @@ def test_cli_bad_input_writes_nothing(tmp_path):
     assert proc.returncode == 2
     assert "bad.yaml" in proc.stderr and "tank.height_m" in proc.stderr
     assert not out.exists()
+
+
+# ----------------------------------------------------------------------------- valley scenes
+def valley_error(overrides):
+    with pytest.raises(SceneError) as err:
+        load_scene(STUDIES / "wedge_slide.yaml", overrides)
+    return str(err.value)
+
+
+def test_valley_study_loads():
+    scene = load_scene(STUDIES / "wedge_slide.yaml")
+    assert scene.valley is not None and scene.slide.shape == "wedge" and scene.water_depth_m == 1.0
+
+
+@pytest.mark.parametrize("overrides, field, allowed", [
+    (["valley.water_level_m=1.5"], "valley.water_level_m", "below both ends of the profile"),
+    (["valley.profile_m=[[0, 2], [3, 0], [2, 2]]"], "valley.profile_m", "must not decrease"),
+    (["slide.start_s_m=50"], "slide.start_s_m", "allowed 0 <= start_s_m <="),
+    (["slide.kind=soil", "valley.corner_radius_m=0.5"], "valley.corner_radius_m", "needs bends of radius >= 1.41"),
+    (["resolution.dx_m=0.3"], "resolution.dx_m", "allowed dx_m <= 0.25"),
+    (["gauges=[{name: G1, x_m: 9.0}]"], "gauges.0.x_m", "outside the profile"),
+    (["slide.mode=prescribed"], "slide", "needs prescribed"),
+    (["slide.mode=prescribed", "slide.prescribed={file: nowhere.csv}"], "slide.prescribed.file", "not found"),
+    (["slide.friction_angle_deg=95"], "slide.friction_angle_deg", "less than 90"),
+    (["slide.shape=polygon"], "slide", "vertices_m"),
+])
+def test_bad_valley_input_names_field_and_range(overrides, field, allowed):
+    message = valley_error(overrides)
+    assert "wedge_slide.yaml" in message and field in message and allowed in message, message
+
+
+def test_scene_needs_one_geometry():
+    data = yaml.safe_load((STUDIES / "wedge_slide.yaml").read_text())
+    data["tank"] = {"length_m": 2.0, "height_m": 1.0}
+    from landsurge.scene import scene_from_dict
+
+    with pytest.raises(SceneError, match="exactly one of tank"):
+        scene_from_dict(data, "x.yaml")

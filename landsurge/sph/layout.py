@@ -78,7 +78,8 @@ P_LJ_P1 = 24
 P_LJ_P2 = 25
 P_DT_MAX = 26
 P_WALL_VISC_FACTOR = 27  # viscous terms between fluid and no-slip walls are scaled by this
-N_PARAMS = 28
+P_CONTACT_R0 = 28  # > 0: fluid-wall contact repulsion acts within this distance (dummy/dynamic walls)
+N_PARAMS = 29
 
 # options: integer choices
 O_KERNEL = 0
@@ -95,7 +96,8 @@ O_XSPH = 10
 O_WALL_PRESSURE_CLAMP = 11
 O_WALL_NO_SLIP = 12  # 1: viscous terms act between fluid and wall particles (no-slip); 0: free slip
 O_CELL_REACH = 13  # a neighbour query scans (2 reach + 1)^2 cells of side 2.25h / reach
-N_OPTIONS = 14
+O_WALL_CONTACT = 14  # 1: contact repulsion between fluid and wall particles closer than P_CONTACT_R0
+N_OPTIONS = 15
 
 # option values
 VISC_NONE = 0

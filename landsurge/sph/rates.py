@@ -18,9 +18,9 @@ from .kernels import kernel_shape, kernel_shape_derivative_over_q
 from .layout import (
     DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_MASS, F_P, F_P_OVER_RHO2, F_RHO, F_VOLUME, F_VX, F_VY, F_X, F_Y,
     FLUID,
-    O_CELL_REACH, O_DIFFUSION, O_KERNEL, O_NCX, O_NCY, O_VISCOSITY, O_WALL, O_WALL_NO_SLIP, O_WALL_PRESSURE_CLAMP, O_XSPH,
+    O_CELL_REACH, O_DIFFUSION, O_KERNEL, O_NCX, O_NCY, O_VISCOSITY, O_WALL, O_WALL_CONTACT, O_WALL_NO_SLIP, O_WALL_PRESSURE_CLAMP, O_XSPH,
     P_ALPHA, P_B, P_C0, P_CELL, P_DELTA, P_ETA2, P_GAMMA, P_GX, P_GY, P_H, P_KERNEL_NORM,
-    P_LJ_D, P_LJ_P1, P_LJ_P2, P_LJ_R0, P_NU, P_RHO0, P_WALL_VISC_FACTOR, P_XMIN, P_YMIN,
+    P_CONTACT_R0, P_LJ_D, P_LJ_P1, P_LJ_P2, P_LJ_R0, P_NU, P_RHO0, P_WALL_VISC_FACTOR, P_XMIN, P_YMIN,
     R_AX, R_AY, R_DIV_R, R_DRHO, R_NEIGHBOURS, R_VISC_DT, R_XSPH_X, R_XSPH_Y,
     VISC_ARTIFICIAL, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL, WALL, WALL_ADAMI, WALL_DYNAMIC,
     WALL_LENNARD_JONES,
@@ -123,6 +123,17 @@ def adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, op
         fields[F_RHO, i] = tait_density(p_wall, params[P_RHO0], params[P_B], params[P_GAMMA])
 
 
+@njit(cache=True, inline="always", fastmath=True)
+def repulsion(r0, r, r2, strength, p1, p2, on_wall, m_other, m_self):
+    """Lennard-Jones factor f of the pair acceleration f r_ij within r0 (Monaghan 1994, eq. 4.6):
+    D ((r0/r)^p1 - (r0/r)^p2) / r^2; a wall particle takes the reaction, scaled by m_fluid / m_wall."""
+    s = r0 / r
+    f = strength * (s ** p1 - s ** p2) / r2
+    if on_wall:
+        f *= m_other / m_self
+    return f
+
+
 @njit(cache=True, parallel=True, fastmath=True)
 def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options, rates):
     """Density and velocity rates of all particles (Gomez-Gesteira et al. 2010, J. Hydraul. Res. 48 sup1, eqs. 1-2).
@@ -138,6 +149,10 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
                        (Molteni & Colagrossi 2009, eq. 8; rho^H_ij = rho0 g.r_ij / c0^2, the first-order form of
                        Fourtakas et al. 2019, Comput. Fluids 190, eq. 13; fluid pairs only)
       Lennard-Jones    + D ((r0/r)^p1 - (r0/r)^p2) r_ij / r^2 for wall j within r0 (Monaghan 1994, eq. 4.6)
+      contact          the same repulsion added to dummy or dynamic walls within r_c = 0.75 dx (option): zero
+                       while a fluid particle keeps its lattice distance dx from the wall, it stops a fluid
+                       centre from crossing the wall face (0.5 dx beyond the first wall row) in impacts and
+                       squeezed gaps, where the extrapolated wall pressure alone lets it through
       XSPH             eps sum_j m_j/rho_ij (v_j - v_i) W_ij                     (Monaghan 1989, eq. 2.6)
     Viscous terms act between fluid and walls only with the no-slip option (free slip otherwise), scaled by
     the wall viscosity factor (DualSPHysics' ViscoBoundFactor).
@@ -169,6 +184,8 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
     use_laminar = visc == VISC_LAMINAR or visc == VISC_LAMINAR_ARTIFICIAL
     wall_model = options[O_WALL]
     lennard_jones = wall_model == WALL_LENNARD_JONES
+    contact = options[O_WALL_CONTACT] != 0 and not lennard_jones
+    contact_r0 = params[P_CONTACT_R0]
     diffusion = options[O_DIFFUSION]
     hydrostatic_diffusion = diffusion == DIFF_FOURTAKAS
     use_xsph = options[O_XSPH] != 0
@@ -221,13 +238,14 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
                     r = math.sqrt(r2)
                     if lennard_jones and (ki == WALL or kj == WALL):
                         if r < lj_r0:
-                            s = lj_r0 / r
-                            f = lj_d * (s ** lj_p1 - s ** lj_p2) / r2
-                            if ki == WALL:
-                                f *= pmass[j] / mi
+                            f = repulsion(lj_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, pmass[j], mi)
                             ax += f * dx
                             ay += f * dy
                         continue
+                    if contact and (ki == WALL or kj == WALL) and r < contact_r0:
+                        f = repulsion(contact_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, pmass[j], mi)
+                        ax += f * dx
+                        ay += f * dy
                     q = r * inv_h
                     grad = grad_norm * kernel_shape_derivative_over_q(q, kernel_id)
                     mj = pmass[j]

@@ -71,6 +71,8 @@ def build_scheme(solver, *, dx: float, spacing: float, rho0: float, c0: float, g
     params[L.P_YMAX] = domain.ymax
     params[L.P_DX] = dx
     params[L.P_WALL_VISC_FACTOR] = solver.walls.viscosity_factor
+    contact = solver.walls.contact_distance_factor
+    params[L.P_CONTACT_R0] = (contact or 0.0) * spacing
 
     options = np.zeros(L.N_OPTIONS, dtype=np.int64)
     options[L.O_KERNEL] = kspec.kernel_id
@@ -84,6 +86,7 @@ def build_scheme(solver, *, dx: float, spacing: float, rho0: float, c0: float, g
     options[L.O_XSPH] = int(solver.xsph.epsilon > 0.0)
     options[L.O_WALL_PRESSURE_CLAMP] = int(solver.walls.pressure_clamp)
     options[L.O_WALL_NO_SLIP] = int(solver.walls.slip == "no_slip")
+    options[L.O_WALL_CONTACT] = int(bool(contact) and solver.walls.name != "lennard_jones")
     options[L.O_CELL_REACH] = CELL_REACH
     ncx = int(np.ceil((domain.xmax - domain.xmin) / params[L.P_CELL]))
     ncy = int(np.ceil((domain.ymax - domain.ymin) / params[L.P_CELL]))

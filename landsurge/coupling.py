@@ -1,0 +1,180 @@
+"""The landslide-water coupling: the only module that imports both the SPH solver and the landslide model.
+
+Each SPH step (the water solver picks dt from its stability limits):
+
+1. the slide's boundary particles are placed at the body's position s^n, with the velocity (dX/ds) v^n and
+   acceleration (dX/ds) a^n + (d2X/ds2) (v^n)^2 of each material point (Adami et al. 2012 eq. 27 needs the
+   wall acceleration), and the solver advects them with that velocity through the step;
+2. one compiled SPH step runs;
+3. the fluid force on each slide particle, F_i = m_i a_i from the step's mid-point rates, is reduced to the
+   generalised force along the path Q_along = sum_i F_i . dX_i/ds (its power is exactly sum_i F_i . v_i) and
+   its component along the ground normal Q_normal = sum_i F_i . n_i;
+4. the slide's equation of motion advances by the same dt (two-way in ``computed-coupled`` mode; the
+   water force is only recorded in ``computed-empirical`` mode; ``prescribed`` follows its time series).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .landslide.body import SlideBody
+from .landslide.dynamics import SlideDynamics, SlideLoads
+from .landslide.path import GroundPath
+from .landslide.prescribed import PrescribedDynamics, PrescribedMotion
+from .scene import Scene, slide_shape
+from .sph import layout as L
+from .sph.scheme import build_scheme
+from .sph.solver import WaterSolver
+from .valley import build_valley_particles
+
+# fluid closer than 0.85 spacings to a wall particle is pushed back (README, Landslides): without it a
+# coupled wedge let water 0.65 dx into the ground and 0.9 dx into its own faces at dx = 0.05 m
+VALLEY_CONTACT_DISTANCE_FACTOR = 0.85
+MODE_NAMES = {"computed-empirical": "empirical", "computed-coupled": "coupled"}
+
+
+class LoadsTable:
+    """SlideLoads of a body tabulated on a fine grid of s and interpolated linearly (the loads depend on s
+    only: geometry and still-water level), so the equation of motion costs no geometry per step."""
+
+    FIELDS = ("gravity_along_N", "gravity_normal_N", "mass_curvature_kg_per_m", "submerged_area_m2",
+              "buoyancy_along_N", "buoyancy_normal_N", "frontal_height_m", "base_uplift_N")
+
+    def __init__(self, body: SlideBody, s_min: float, s_max: float, ds: float):
+        n = max(int(math.ceil((s_max - s_min) / ds)), 1) + 1
+        self.s = np.linspace(s_min, s_max, n)
+        rows = [body.loads(float(s)) for s in self.s]
+        self.mass_kg = body.mass_kg
+        self.table = {name: np.array([getattr(r, name) for r in rows]) for name in self.FIELDS}
+
+    def __call__(self, s: float) -> SlideLoads:
+        values = {name: float(np.interp(s, self.s, col)) for name, col in self.table.items()}
+        return SlideLoads(mass_kg=self.mass_kg, **values)
+
+
+def make_path(scene: Scene) -> GroundPath:
+    return GroundPath(scene.valley.profile_m, scene.valley.corner_radius_m)
+
+
+def make_body(scene: Scene, path: GroundPath) -> SlideBody:
+    sl = scene.slide
+    return SlideBody(slide_shape(sl), path, kind=sl.kind, density_kgm3=sl.density_kgm3,
+                     water_level_m=scene.valley.water_level_m, water_density_kgm3=scene.water.density_kgm3,
+                     gravity_mps2=scene.gravity_mps2, n_slices=sl.slices)
+
+
+def make_dynamics(scene: Scene, body: SlideBody, path: GroundPath, loads_step_m: float):
+    """The slide's equation of motion for the scene's mode, with loads tabulated every ``loads_step_m``."""
+    sl = scene.slide
+    s_max = max(path.length_m - body.length_m, sl.start_s_m)
+    loads = LoadsTable(body, 0.0, s_max, loads_step_m)
+    if sl.mode == "prescribed":
+        motion = PrescribedMotion.from_file(sl.prescribed.file, sl.prescribed.time_column,
+                                            sl.prescribed.position_column)
+        # the file gives the distance travelled; the body's s is measured from the profile's first point
+        motion = PrescribedMotion(motion.times_s, np.asarray(motion.positions_m) + sl.start_s_m,
+                                  source=sl.prescribed.file)
+        return PrescribedDynamics(loads, motion), loads
+    dyn = SlideDynamics(loads, mode=MODE_NAMES[sl.mode], friction_coefficient=sl.mu,
+                        drag_coefficient=sl.drag_coefficient, added_mass_coefficient=sl.added_mass_coefficient,
+                        water_density_kgm3=scene.water.density_kgm3, s0_m=sl.start_s_m, v0_mps=sl.initial_speed_mps)
+    return dyn, loads
+
+
+class CoupledLandslide:
+    """Water solver + slide body + its dynamics for a valley scene, advanced together step by step."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.dx = scene.resolution.dx_m
+        self.c0 = scene.sound_speed_mps()
+        self.path = make_path(scene)
+        self.body = make_body(scene, self.path) if scene.slide is not None else None
+        self.particles, self.slide_xi, self.slide_eta = build_valley_particles(scene, self.dx, self.c0, self.path,
+                                                                               self.body)
+        p = self.particles
+        solver_config = scene.solver
+        if solver_config.walls.contact_distance_factor is None:
+            # a moving slide squeezes water against the ground and its own faces: contact repulsion on
+            solver_config = solver_config.model_copy(update={"walls": solver_config.walls.model_copy(
+                update={"contact_distance_factor": VALLEY_CONTACT_DISTANCE_FACTOR})})
+        self.solver_config = solver_config
+        self.params, self.options, self.h = build_scheme(
+            solver_config, dx=self.dx, spacing=p.spacing, rho0=scene.water.density_kgm3, c0=self.c0,
+            gravity=scene.gravity_mps2, water_depth=scene.water_depth_m, domain=p.domain)
+        self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options)
+        self.dynamics = None
+        self.loads = None
+        self.max_path_s = self.path.length_m
+        if self.body is not None:
+            self.dynamics, self.loads = make_dynamics(scene, self.body, self.path,
+                                                      min(0.25 * p.spacing, self.body.length_m / 100.0))
+            self.max_path_s = self.path.length_m - self.body.length_m
+            self.slide_mass_each = p.mass[p.body == 1]
+            self.n_slide = int(np.count_nonzero(p.body == 1))
+            self.stopped_at_profile_end = False
+            self.place_slide()
+
+    # ------------------------------------------------------------------ one step
+    def slide_kinematics(self, s, v, a):
+        """World positions, velocities and accelerations of the slide particles (pid order)."""
+        xi, eta = self.slide_xi, self.slide_eta
+        x, z = self.body.place(xi, eta, s)
+        fx, fz, gx, gz = self.body.velocity_factors(xi, eta, s)
+        return x, z, fx * v, fz * v, fx * a + gx * v * v, fz * a + gz * v * v, fx, fz
+
+    def place_slide(self):
+        d = self.dynamics
+        x, z, vx, vz, ax, az, fx, fz = self.slide_kinematics(d.position_m, d.speed_mps, d.acceleration_mps2)
+        self.solver.set_wall_motion(1, x, z, vx, vz, ax, az)
+        self._factors = (fx, fz)
+        return x, z
+
+    def slide_normals(self, s):
+        """Unit ground normal under each slide particle (rigid: the body's base normal)."""
+        if self.body.kind == "rigid":
+            _, _, _, _, nx, nz = self.body.frame(s)
+            return np.full(self.n_slide, nx), np.full(self.n_slide, nz)
+        return self.path.normal(s + self.slide_xi)
+
+    def fluid_force_on_slide(self, s):
+        """(Q_along, Q_normal, Fx, Fz): generalised fluid force along the path and along the ground normal,
+        and the resultant, from the last step's rates (N per metre width)."""
+        sv = self.solver
+        idx = np.flatnonzero((sv.body == 1) & (sv.kind == L.WALL))
+        idx = idx[np.argsort(sv.pid[idx])]
+        m = sv.fields[L.F_MASS, idx]
+        fx_i = m * sv.rates[L.R_AX, idx]
+        fz_i = m * sv.rates[L.R_AY, idx]
+        dxs, dzs = self._factors
+        nx, nz = self.slide_normals(s)
+        return (float(np.dot(fx_i, dxs) + np.dot(fz_i, dzs)), float(np.dot(fx_i, nx) + np.dot(fz_i, nz)),
+                float(fx_i.sum()), float(fz_i.sum()))
+
+    def step(self) -> float:
+        """One SPH step and the slide's step over the same dt; returns dt (0 if the solver stopped)."""
+        sv = self.solver
+        if self.body is None:
+            sv.advance(math.inf, max_steps=1)
+            return sv.dt_s
+        d = self.dynamics
+        s_start = d.position_m
+        self.place_slide()
+        taken = sv.advance(math.inf, max_steps=1)
+        if taken == 0:
+            return 0.0
+        dt = sv.dt_s
+        q_along, q_normal, fx, fz = self.fluid_force_on_slide(s_start)
+        self.last_fluid_force = (q_along, q_normal, fx, fz)
+        if not self.stopped_at_profile_end:
+            d.step(dt, q_along, q_normal)
+            if d.position_m >= self.max_path_s:
+                # the profile ends: the slide is held at its end (reported in the summary)
+                self.stopped_at_profile_end = True
+                d.position_m = self.max_path_s
+                d.speed_mps = 0.0
+                d.acceleration_mps2 = 0.0
+        else:
+            d.time_s += dt
+        return dt

@@ -1,0 +1,345 @@
+"""A valley scene run: the coupled landslide and water, step by step, with the slide's time series, wave
+gauges, run-up on the far bank, the maximum-elevation envelope, particle snapshots and the summary.
+
+Every step checks that no fluid particle is inside the slide or below the ground (the largest counts are
+reported; both must be 0).  Results are written also when the run stops early.
+"""
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.path import Path as MplPath
+from scipy.spatial import cKDTree
+
+from .coupling import CoupledLandslide
+from .output.files import atomic_path, atomic_write_text, write_summary_json, write_timeseries
+from .scene import Scene
+from .simulation import RunResult, Simulation, _progress_bar, divergence_status
+from .sph import layout as L
+
+# a surface particle counts for the water surface when this many fluid particles lie within 2 spacings
+# (isolated splash droplets do not make a wave crest)
+SURFACE_MIN_NEIGHBOURS = 4
+
+
+def surface_profile(x, z, x0, width, nbins, spacing):
+    """Top of the connected water in each x bin: max z of particles with enough neighbours (NaN if dry)."""
+    top = np.full(nbins, np.nan)
+    if x.size == 0:
+        return top
+    pts = np.column_stack([x, z])
+    counts = np.array([len(c) for c in cKDTree(pts).query_ball_point(pts, 2.0 * spacing)])
+    ok = counts >= SURFACE_MIN_NEIGHBOURS
+    b = np.floor((x[ok] - x0) / width).astype(np.int64)
+    inside = (b >= 0) & (b < nbins)
+    vals = np.full(nbins, -np.inf)
+    np.maximum.at(vals, b[inside], z[ok][inside])
+    top[np.isfinite(vals)] = vals[np.isfinite(vals)]
+    return top
+
+
+class ValleySimulation(Simulation):
+    """Builds the coupled model of a valley scene and runs it to the end time."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.model = CoupledLandslide(scene)
+        m = self.model
+        self.dx, self.c0, self.h = m.dx, m.c0, m.h
+        self.particles, self.params, self.options, self.solver = m.particles, m.params, m.options, m.solver
+        self.n_fluid = self.particles.n_fluid
+        self.n_wall = self.particles.n_wall
+        self.level = scene.valley.water_level_m
+        sp = self.particles.spacing
+        xs = np.array([p[0] for p in scene.valley.profile_m])
+        zs = np.array([p[1] for p in scene.valley.profile_m])
+        self.x0 = float(xs.min())
+        self.nbins = max(int(math.ceil((xs.max() - xs.min()) / sp)), 1)
+        self.bin_x = self.x0 + (np.arange(self.nbins) + 0.5) * sp
+        # the far bank: beyond the last lowest point of the profile
+        self.far_bank_x = float(xs[np.flatnonzero(zs == zs.min())[-1]])
+        _, gx, gz, _, _ = m.path.sample(0.05 * sp)
+        order = np.argsort(gx, kind="stable")
+        self._ground_x, self._ground_z = gx[order], gz[order]
+        self._build_ground_cells()
+
+    # ------------------------------------------------------------------ measurements
+    def ground_z(self, x):
+        return np.interp(x, self._ground_x, self._ground_z)
+
+    def fluid_xz(self):
+        s = self.solver
+        f = s.kind == L.FLUID
+        return s.fields[L.F_X, f], s.fields[L.F_Y, f]
+
+    def count_inside_slide(self, x, z) -> int:
+        if self.model.body is None:
+            return 0
+        # the soil outline is curved: 32 points per edge keep the polygon within 1e-3 dx of it
+        ox, oz = self.model.body.outline(self.model.dynamics.position_m, 32)
+        ox, oz = np.asarray(ox), np.asarray(oz)
+        box = (x > ox.min()) & (x < ox.max()) & (z > oz.min()) & (z < oz.max())
+        if not box.any():
+            return 0
+        return int(np.count_nonzero(MplPath(np.column_stack([ox, oz])).contains_points(
+            np.column_stack([x[box], z[box]]))))
+
+    def _build_ground_cells(self):
+        """The discretised ground: the square cell of side dx around each ground wall particle (on the water's
+        lattice, so the cells tile the solid staircase exactly); a fluid centre inside one has entered the
+        ground.  Other lattices: within half a spacing (max-norm) of a ground particle."""
+        p = self.particles
+        sp = p.spacing
+        ground = (p.kind == L.WALL) & (p.body == 0)
+        gx, gz = p.x[ground], p.y[ground]
+        self._cell_origin = (gx.min() - 0.5 * sp, gz.min() - 0.5 * sp)
+        ix = np.rint((gx - self._cell_origin[0]) / sp - 0.5).astype(np.int64)
+        iz = np.rint((gz - self._cell_origin[1]) / sp - 0.5).astype(np.int64)
+        on_lattice = np.allclose(self._cell_origin[0] + (ix + 0.5) * sp, gx, atol=1e-6 * sp) and \
+            np.allclose(self._cell_origin[1] + (iz + 0.5) * sp, gz, atol=1e-6 * sp)
+        if on_lattice and self.scene.solver.lattice == "square":
+            grid = np.zeros((ix.max() + 1, iz.max() + 1), dtype=bool)
+            grid[ix, iz] = True
+            self._ground_cells = grid
+            self._ground_tree = None
+        else:
+            self._ground_cells = None
+            self._ground_tree = cKDTree(np.column_stack([gx, gz]))
+
+    def count_below_ground(self, x, z) -> int:
+        """Fluid particles whose centre lies inside the discretised ground (see _build_ground_cells)."""
+        sp = self.particles.spacing
+        if self._ground_cells is None:
+            d, _ = self._ground_tree.query(np.column_stack([x, z]), p=np.inf, distance_upper_bound=0.5 * sp)
+            return int(np.count_nonzero(np.isfinite(d)))
+        ix = np.floor((x - self._cell_origin[0]) / sp).astype(np.int64)
+        iz = np.floor((z - self._cell_origin[1]) / sp).astype(np.int64)
+        nx, nz = self._ground_cells.shape
+        ok = (ix >= 0) & (ix < nx) & (iz >= 0) & (iz < nz)
+        return int(np.count_nonzero(self._ground_cells[ix[ok], iz[ok]]))
+
+    def sample_gauges(self, top):
+        """Surface elevation above still water at each gauge (from the surface profile), and the run-up."""
+        sp = self.particles.spacing
+        values = {}
+        for g in self.scene.gauges:
+            k = int(np.clip((g.x_m - self.x0) / sp, 0, self.nbins - 1))
+            lo, hi = max(k - 1, 0), min(k + 2, self.nbins)
+            window = top[lo:hi]
+            values[f"{g.name}_m"] = float(np.nanmax(window) + 0.5 * sp - self.level) if np.isfinite(window).any() \
+                else math.nan
+        values["runup_m"] = self.runup()
+        return values
+
+    def runup(self) -> float:
+        """Height above still water of the highest fluid particle touching the far bank (within 1.5 dx of the
+        ground), counting only particles with neighbours (no isolated droplets)."""
+        sp = self.particles.spacing
+        x, z = self.fluid_xz()
+        near = (x > self.far_bank_x) & (z - self.ground_z(x) < 1.5 * sp)
+        if not near.any():
+            return math.nan
+        cand_x, cand_z = x[near], z[near]
+        tree = cKDTree(np.column_stack([x, z]))
+        counts = np.array([len(c) for c in tree.query_ball_point(np.column_stack([cand_x, cand_z]), 2.0 * sp)])
+        ok = counts >= SURFACE_MIN_NEIGHBOURS
+        if not ok.any():
+            return math.nan
+        return float(cand_z[ok].max() + 0.5 * sp - self.level)
+
+    def slide_row(self) -> dict:
+        m = self.model
+        d = m.dynamics
+        s = d.position_m
+        rec = d.record()
+        fx, fz = m.body.front_point(s)
+        cx, cz = m.body.centroid(s)
+        loads = m.loads(s)
+        q = getattr(m, "last_fluid_force", (0.0, 0.0, 0.0, 0.0))
+        row = {"time_s": d.time_s, "s_m": s - self.scene.slide.start_s_m, "front_x_m": float(fx),
+               "front_z_m": float(fz), "centre_x_m": cx, "centre_z_m": cz, "v_mps": d.speed_mps,
+               "a_mps2": d.acceleration_mps2,
+               "submerged_fraction": loads.submerged_area_m2 / max(m.body.shape.area_m2, 1e-300)}
+        for key in ("gravity_N", "buoyancy_N", "drag_N", "added_mass_N", "friction_N", "normal_N",
+                    "fluid_along_N", "fluid_normal_N", "net_N"):
+            row[key.replace("_N", "_N_per_m")] = rec.get(key, 0.0)
+        row["sph_force_x_N_per_m"], row["sph_force_z_N_per_m"] = q[2], q[3]
+        row["sph_force_along_N_per_m"] = q[0]
+        return row
+
+    # ------------------------------------------------------------------ running
+    def run(self, out_dir, *, progress: bool | None = None, snapshots: bool = True) -> RunResult:
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        scene, s, m = self.scene, self.solver, self.model
+        compile_time = s.compile()
+        t_end = scene.time.t_end_s
+        interval = scene.time.output_interval_s
+        snap_times = sorted(t for t in scene.output.snapshot_times_s if 0.0 <= t <= t_end)
+        snap_dir = out_dir / "snapshots"
+        if snap_times:
+            snap_dir.mkdir(exist_ok=True)
+        columns = {"time_s": [], **{f"{g.name}_m": [] for g in scene.gauges}, "runup_m": []}
+        slide_rows = []
+        diagnostics = {"time_s": [], "dt_s": [], "step": [], "max_density_error": [], "energy_J_per_m": [],
+                       "max_speed_mps": [], "fluid_particles_removed": []}
+        energy_series = []
+        envelope = np.full(self.nbins, -np.inf)
+        envelope_t = np.full(self.nbins, np.nan)
+        track = {"max_speed": 0.0, "t_max_speed": 0.0, "max_acc": 0.0, "impact_speed": None, "impact_time": None,
+                 "inside": 0, "below": 0, "max_distance": 0.0}
+        has_slide = m.body is not None
+        if has_slide and self._slide_touches_water():
+            track["impact_speed"], track["impact_time"] = m.dynamics.speed_mps, m.dynamics.time_s
+        bar = _progress_bar(t_end, scene.output.progress if progress is None else progress, scene.name)
+        e0 = self.energy()
+        status = "ok"
+        run_time = 0.0
+        next_out = 0.0
+        snap_k = 0
+        try:
+            while True:
+                if s.time_s >= next_out - 1e-12:
+                    top = self._record_valley(columns, diagnostics, energy_series, slide_rows if has_slide else None)
+                    valid = np.isfinite(top)
+                    elev = top + 0.5 * self.particles.spacing - self.level
+                    better = valid & (elev > envelope)
+                    envelope[better] = elev[better]
+                    envelope_t[better] = s.time_s
+                    next_out += interval
+                while snap_k < len(snap_times) and s.time_s >= snap_times[snap_k] - 1e-12:
+                    self._snapshot_npz(snap_dir, snap_times[snap_k])
+                    snap_k += 1
+                if s.time_s >= t_end - 1e-12 or s.status_code != L.STATUS_RUNNING:
+                    break
+                start = time.perf_counter()
+                dt = m.step()
+                run_time += time.perf_counter() - start
+                if dt <= 0.0:
+                    break
+                x, z = self.fluid_xz()
+                track["below"] = max(track["below"], self.count_below_ground(x, z))
+                if has_slide:
+                    self._track_slide(track, x, z)
+                if bar is not None and s.n_steps % 50 == 0:
+                    bar.update(s.time_s - bar.n)
+                    bar.set_postfix_str(f"step {s.n_steps} dt {s.dt_s:.2e}s")
+        except KeyboardInterrupt:
+            status = f"interrupted at step {s.n_steps}, t = {s.time_s:.6g} s"
+        except FloatingPointError as err:
+            status = f"slide dynamics diverged at step {s.n_steps}, t = {s.time_s:.6g} s: {err}"
+        finally:
+            if bar is not None:
+                bar.close()
+        status = divergence_status(s) or status
+        energy = np.asarray(energy_series)
+        summary = self._summary(status, run_time, compile_time, energy, e0)
+        summary["solver"] = m.solver_config.model_dump(mode="json")
+        summary.update(self._wave_summary(columns, envelope, envelope_t))
+        summary["fluid_particles_below_ground"] = track["below"]
+        summary["n_slide_particles"] = int(getattr(m, "n_slide", 0))
+        if has_slide:
+            summary.update(self._slide_summary(track))
+        arrays = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
+        write_timeseries(out_dir, arrays)
+        write_timeseries(out_dir, {k: np.asarray(v, dtype=float) for k, v in diagnostics.items()}, stem="diagnostics")
+        if slide_rows:
+            write_timeseries(out_dir, {k: np.array([r[k] for r in slide_rows], dtype=float) for k in slide_rows[0]},
+                             stem="slide")
+        valid = np.isfinite(envelope)
+        frame = pd.DataFrame({"x_m": self.bin_x[valid], "max_elevation_m": envelope[valid],
+                              "time_of_max_s": envelope_t[valid]})
+        atomic_write_text(out_dir / "envelope.csv", frame.to_csv(index=False, lineterminator="\n"))
+        write_summary_json(out_dir / "summary.json", summary)
+        return RunResult(out_dir=out_dir, summary=summary, columns=arrays)
+
+    def _slide_touches_water(self) -> bool:
+        _, oz = self.model.body.outline(self.model.dynamics.position_m, 8)
+        return float(np.min(oz)) <= self.level
+
+    def _track_slide(self, track, x, z):
+        d = self.model.dynamics
+        speed = abs(d.speed_mps)
+        if speed > track["max_speed"]:
+            track["max_speed"], track["t_max_speed"] = speed, d.time_s
+        track["max_acc"] = max(track["max_acc"], abs(d.acceleration_mps2))
+        track["max_distance"] = max(track["max_distance"], d.position_m - self.scene.slide.start_s_m)
+        if track["impact_speed"] is None and self._slide_touches_water():
+            track["impact_speed"], track["impact_time"] = speed, d.time_s
+        track["inside"] = max(track["inside"], self.count_inside_slide(x, z))
+
+    def _record_valley(self, columns, diagnostics, energy_series, slide_rows):
+        s = self.solver
+        x, z = self.fluid_xz()
+        top = surface_profile(x, z, self.x0, self.particles.spacing, self.nbins, self.particles.spacing)
+        columns["time_s"].append(s.time_s)
+        for name, value in self.sample_gauges(top).items():
+            columns[name].append(value)
+        energy = self.energy()
+        energy_series.append(energy)
+        rho = s.fields[L.F_RHO, s.kind == L.FLUID]
+        from .sph.diagnostics import max_fluid_speed
+
+        for key, value in (("time_s", s.time_s), ("dt_s", s.dt_s), ("step", s.n_steps),
+                           ("max_density_error", float(np.max(np.abs(rho / self.params[L.P_RHO0] - 1.0))) if rho.size else 0.0),
+                           ("energy_J_per_m", energy), ("max_speed_mps", float(max_fluid_speed(s.fields, s.kind))),
+                           ("fluid_particles_removed", s.n_removed)):
+            diagnostics[key].append(value)
+        if slide_rows is not None:
+            slide_rows.append(self.slide_row())
+        return top
+
+    def _snapshot_npz(self, snap_dir, t_nominal):
+        s = self.solver
+        keep = s.kind != L.REMOVED
+        f = s.fields
+        with atomic_path(snap_dir / f"t_{t_nominal:08.3f}s.npz") as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez_compressed(fh, time_s=s.time_s, x=f[L.F_X, keep], z=f[L.F_Y, keep],
+                                    speed=np.hypot(f[L.F_VX, keep], f[L.F_VY, keep]), kind=s.kind[keep],
+                                    body=s.body[keep], pressure=f[L.F_P, keep])
+
+    def _wave_summary(self, columns, envelope, envelope_t) -> dict:
+        valid = np.isfinite(envelope)
+        out = {"max_wave_amplitude_m": None, "time_of_max_wave_amplitude_s": None, "x_of_max_wave_amplitude_m": None}
+        if valid.any():
+            k = int(np.argmax(np.where(valid, envelope, -np.inf)))
+            out.update(max_wave_amplitude_m=float(envelope[k]), time_of_max_wave_amplitude_s=float(envelope_t[k]),
+                       x_of_max_wave_amplitude_m=float(self.bin_x[k]))
+        heights = {}
+        for g in self.scene.gauges:
+            eta = np.asarray(columns[f"{g.name}_m"], dtype=float)
+            eta = eta[np.isfinite(eta)]
+            heights[g.name] = float(eta.max() - eta.min()) if eta.size else None
+        found = [h for h in heights.values() if h is not None]
+        out["max_wave_height_m"] = max(found) if found else None
+        out["wave_height_by_gauge_m"] = heights
+        runup = np.asarray(columns["runup_m"], dtype=float)
+        ok = np.isfinite(runup)
+        out["max_runup_m"] = float(runup[ok].max()) if ok.any() else None
+        out["time_of_max_runup_s"] = float(np.asarray(columns["time_s"])[ok][np.argmax(runup[ok])]) if ok.any() else None
+        return out
+
+    def _slide_summary(self, track) -> dict:
+        m = self.model
+        d = m.dynamics
+        return {
+            "slide_mode": self.scene.slide.mode,
+            "slide_kind": self.scene.slide.kind,
+            "max_slide_speed_mps": track["max_speed"],
+            "time_of_max_slide_speed_s": track["t_max_speed"],
+            "max_slide_acceleration_mps2": track["max_acc"],
+            "slide_distance_m": track["max_distance"],
+            "impact_speed_mps": track["impact_speed"],
+            "impact_time_s": track["impact_time"],
+            "fluid_particles_inside_slide": track["inside"],
+            "slide_mass_kg_per_m": m.body.mass_kg,
+            "slide_area_initial_m2": m.body.area_at(self.scene.slide.start_s_m),
+            "slide_area_final_m2": m.body.area_at(d.position_m),
+            "slide_energy_budget_error": d.energy_budget_error(),
+            "slide_stopped_at_profile_end": m.stopped_at_profile_end,
+        }
