@@ -133,10 +133,12 @@ def corner_points(xi, eta, dx):
 
 
 def slide_material_points(body: SlideBody, dx, layers):
-    """Material coordinates of the slide's boundary particles: ``layers`` inward layers of its outline
-    (all of it where the slide is thinner), dx apart."""
+    """Material coordinates of the slide's particles: inward layers of its outline dx apart, through its
+    whole thickness (a hollow slide, walled only to the kernel's depth, let water into its core through any
+    gap that opened at a bend)."""
     shape = body.shape
     xi, eta = shape.xi, shape.eta
+    layers = max(layers, int(math.ceil(shape.thickness_m / dx)))
     dense = dense_polygon(xi, eta, dx)
     distances = (np.arange(layers) + 0.5) * dx
     pts = offset_layers(*dense, distances, dx)
@@ -144,7 +146,16 @@ def slide_material_points(body: SlideBody, dx, layers):
     from matplotlib.path import Path as MplPath
 
     inside = MplPath(np.column_stack([xi, eta])).contains_points(pts)
-    return pts[inside, 0], pts[inside, 1]
+    pts = pts[inside]
+    # one more row on the base itself: between it and the ground's lattice sites (at most one spacing below
+    # the ground line) no water particle fits, so the slide cannot ride over water caught in the staircase's
+    # steps and trap it under its base (at 13 m/s that blew a reservoir run up); the row half a spacing
+    # above stays, or the faces would have a gap at their foot
+    length = float(xi.max() - xi.min())
+    m = max(int(round(length / dx)), 1)
+    base = np.column_stack([xi.min() + (np.arange(m) + 0.5) * length / m, np.zeros(m)])
+    pts = np.concatenate([pts, base])
+    return pts[:, 0], pts[:, 1]
 
 
 def ground_signed_distance(path: GroundPath, x, z, spacing):

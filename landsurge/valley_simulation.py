@@ -191,7 +191,8 @@ class ValleySimulation(Simulation):
         envelope = np.full(self.nbins, -np.inf)
         envelope_t = np.full(self.nbins, np.nan)
         track = {"max_speed": 0.0, "t_max_speed": 0.0, "max_acc": 0.0, "impact_speed": None, "impact_time": None,
-                 "inside": 0, "below": 0, "max_distance": 0.0}
+                 "inside": 0, "below": 0, "max_distance": 0.0,
+                 "first_inside": None, "first_below": None}
         has_slide = m.body is not None
         if has_slide and self._slide_touches_water():
             track["impact_speed"], track["impact_time"] = m.dynamics.speed_mps, m.dynamics.time_s
@@ -222,7 +223,10 @@ class ValleySimulation(Simulation):
                 if dt <= 0.0:
                     break
                 x, z = self.fluid_xz()
-                track["below"] = max(track["below"], self.count_below_ground(x, z))
+                below = self.count_below_ground(x, z)
+                if below and track["first_below"] is None:
+                    track["first_below"] = s.time_s
+                track["below"] = max(track["below"], below)
                 if has_slide:
                     self._track_slide(track, x, z)
                 if bar is not None and s.n_steps % 50 == 0:
@@ -241,6 +245,7 @@ class ValleySimulation(Simulation):
         summary["solver"] = m.solver_config.model_dump(mode="json")
         summary.update(self._wave_summary(columns, envelope, envelope_t))
         summary["fluid_particles_below_ground"] = track["below"]
+        summary["first_time_fluid_below_ground_s"] = track["first_below"]
         summary["n_slide_particles"] = int(getattr(m, "n_slide", 0))
         if has_slide:
             summary.update(self._slide_summary(track))
@@ -270,7 +275,10 @@ class ValleySimulation(Simulation):
         track["max_distance"] = max(track["max_distance"], d.position_m - self.scene.slide.start_s_m)
         if track["impact_speed"] is None and self._slide_touches_water():
             track["impact_speed"], track["impact_time"] = speed, d.time_s
-        track["inside"] = max(track["inside"], self.count_inside_slide(x, z))
+        inside = self.count_inside_slide(x, z)
+        if inside and track["first_inside"] is None:
+            track["first_inside"] = d.time_s
+        track["inside"] = max(track["inside"], inside)
 
     def _record_valley(self, columns, diagnostics, energy_series, slide_rows):
         s = self.solver
@@ -304,7 +312,9 @@ class ValleySimulation(Simulation):
                                     body=s.body[keep], pressure=f[L.F_P, keep])
 
     def _wave_summary(self, columns, envelope, envelope_t) -> dict:
-        valid = np.isfinite(envelope)
+        # the wave amplitude is measured over the water (where the ground lies below the still-water level);
+        # on the banks the water's height above the level is run-up, reported separately
+        valid = np.isfinite(envelope) & (self.ground_z(self.bin_x) < self.level)
         out = {"max_wave_amplitude_m": None, "time_of_max_wave_amplitude_s": None, "x_of_max_wave_amplitude_m": None}
         if valid.any():
             k = int(np.argmax(np.where(valid, envelope, -np.inf)))
@@ -337,6 +347,7 @@ class ValleySimulation(Simulation):
             "impact_speed_mps": track["impact_speed"],
             "impact_time_s": track["impact_time"],
             "fluid_particles_inside_slide": track["inside"],
+            "first_time_fluid_inside_slide_s": track["first_inside"],
             "slide_mass_kg_per_m": m.body.mass_kg,
             "slide_area_initial_m2": m.body.area_at(self.scene.slide.start_s_m),
             "slide_area_final_m2": m.body.area_at(d.position_m),

@@ -1,0 +1,1 @@
+"""The landslide: ground path, slide bodies, equation of motion, prescribed motion (no particles here)."""
