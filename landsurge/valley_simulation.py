@@ -202,6 +202,13 @@ class ValleySimulation(Simulation):
         run_time = 0.0
         next_out = 0.0
         snap_k = 0
+        vtk = None
+        next_vtk = math.inf
+        if snapshots and scene.output.snapshot_interval_s:
+            from .output.vtk import VtkSeriesWriter
+
+            vtk = VtkSeriesWriter(out_dir)
+            next_vtk = 0.0
         try:
             while True:
                 if s.time_s >= next_out - 1e-12:
@@ -212,6 +219,9 @@ class ValleySimulation(Simulation):
                     envelope[better] = elev[better]
                     envelope_t[better] = s.time_s
                     next_out += interval
+                if vtk is not None and s.time_s >= next_vtk - 1e-12:
+                    self._snapshot(vtk)
+                    next_vtk += scene.output.snapshot_interval_s
                 while snap_k < len(snap_times) and s.time_s >= snap_times[snap_k] - 1e-12:
                     self._snapshot_npz(snap_dir, snap_times[snap_k])
                     snap_k += 1

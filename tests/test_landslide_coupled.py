@@ -34,7 +34,7 @@ def coupled_rigid(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def coupled_soil(tmp_path_factory):
-    return wedge(tmp_path_factory, "soil", ["slide.kind=soil"], t_end=0.5)
+    return wedge(tmp_path_factory, "soil", ["slide.kind=soil", "output.snapshot_interval_s=0.25"], t_end=0.5)
 
 
 def check_clean_run(result):
@@ -91,6 +91,8 @@ def test_coupled_soil_wedge(coupled_soil):
     assert s["slide_kind"] == "soil"
     assert math.isclose(s["slide_area_final_m2"], s["slide_area_initial_m2"], rel_tol=1e-2)
     assert s["max_slide_speed_mps"] > 0.3
+    pvd = (result.out_dir / "particles.pvd").read_text()
+    assert pvd.count("<DataSet") == 3 and len(list((result.out_dir / "vtk").glob("*.vtu"))) == 3
 
 
 def test_empirical_mode_follows_its_own_equation(tmp_path_factory):
