@@ -39,7 +39,7 @@ def test_wedge_motion_converges(tmp_path, kind):
     """Coupled wedge at dx = 0.05 and 0.025 m: it approaches a terminal speed on the slope (its acceleration
     over 0.6-0.85 s, before the slope ends, is below a quarter of the first 0.1 s's) and its motion changes
     little when dx halves.  Measured: acceleration ratio rigid 0.09 / 0.16, soil -0.10 / 0.04; max speed
-    rigid 1.22 -> 1.20 m/s (1.6 %), soil 1.05 -> 0.98 m/s (6.9 %); s(0.5 s) 0.342 -> 0.306 m (11 %) and
+    rigid 1.218 -> 1.200 m/s (1.5 %), soil 1.052 -> 0.982 m/s (7.1 %) in these 1 s runs; s(0.5 s) 0.342 -> 0.306 m (11 %) and
     0.330 -> 0.294 m (11 %)."""
     runs = {}
     for dx in (0.05, 0.025):
