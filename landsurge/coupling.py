@@ -106,28 +106,35 @@ class CoupledLandslide:
         self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options)
         self.dynamics = None
         self.loads = None
+        self.last_fluid_force = (0.0, 0.0, 0.0, 0.0)  # (Q_along, Q_normal, Fx, Fz) of the last step
         self.max_path_s = self.path.length_m
         if self.body is not None:
             self.dynamics, self.loads = make_dynamics(scene, self.body, self.path,
                                                       min(0.25 * p.spacing, self.body.length_m / 100.0))
             self.max_path_s = self.path.length_m - self.body.length_m
-            self.slide_mass_each = p.mass[p.body == 1]
             self.n_slide = int(np.count_nonzero(p.body == 1))
             self.stopped_at_profile_end = False
+            self._slide_index = self.solver.body_particles(1)
+            self._slide_pids = self.solver.pid[self._slide_index].copy()
             self.place_slide()
 
     # ------------------------------------------------------------------ one step
     def slide_kinematics(self, s, v, a):
         """World positions, velocities and accelerations of the slide particles (pid order)."""
-        xi, eta = self.slide_xi, self.slide_eta
-        x, z = self.body.place(xi, eta, s)
-        fx, fz, gx, gz = self.body.velocity_factors(xi, eta, s)
+        x, z, fx, fz, gx, gz = self.body.velocity_factors(self.slide_xi, self.slide_eta, s)
         return x, z, fx * v, fz * v, fx * a + gx * v * v, fz * a + gz * v * v, fx, fz
+
+    def slide_index(self):
+        """Array positions of the slide's particles (pid order): kept from the last step, and found again only
+        when something re-sorted the arrays since (a step does, and so does ``refresh_pressure``)."""
+        if not np.array_equal(self.solver.pid[self._slide_index], self._slide_pids):
+            self._slide_index = self.solver.body_particles(1)
+        return self._slide_index
 
     def place_slide(self):
         d = self.dynamics
         x, z, vx, vz, ax, az, fx, fz = self.slide_kinematics(d.position_m, d.speed_mps, d.acceleration_mps2)
-        self.solver.set_wall_motion(1, x, z, vx, vz, ax, az)
+        self.solver.set_wall_motion(1, x, z, vx, vz, ax, az, index=self.slide_index())
         self._factors = (fx, fz)
         return x, z
 
@@ -142,8 +149,7 @@ class CoupledLandslide:
         """(Q_along, Q_normal, Fx, Fz): generalised fluid force along the path and along the ground normal,
         and the resultant, from the last step's rates (N per metre width)."""
         sv = self.solver
-        idx = np.flatnonzero((sv.body == 1) & (sv.kind == L.WALL))
-        idx = idx[np.argsort(sv.pid[idx])]
+        idx = self.slide_index()
         m = sv.fields[L.F_MASS, idx]
         fx_i = m * sv.rates[L.R_AX, idx]
         fz_i = m * sv.rates[L.R_AY, idx]

@@ -26,6 +26,8 @@ from .sph.scheme import build_scheme
 from .sph.solver import WaterSolver
 from .tank import build_tank_particles
 
+DIAGNOSTIC_COLUMNS = ("time_s", "dt_s", "step", "max_density_error", "energy_J_per_m", "max_speed_mps",
+                      "fluid_particles_removed")
 # a pressure probe is wet when sum_f V_f W >= this (about 1 inside the fluid, 0.5 on a wall face)
 WET_KERNEL_SUM = 0.1
 
@@ -95,8 +97,7 @@ class Simulation:
         for probe in scene.probes:
             columns[probe.column] = []
         energy_series = []
-        diagnostics = {"time_s": [], "dt_s": [], "step": [], "max_density_error": [], "energy_J_per_m": [],
-                       "max_speed_mps": [], "fluid_particles_removed": []}
+        diagnostics = {name: [] for name in DIAGNOSTIC_COLUMNS}
         vtk = None
         next_snapshot = math.inf
         if snapshots and scene.output.snapshot_interval_s:
@@ -150,8 +151,12 @@ class Simulation:
             columns[name].append(value)
         energy = self.energy()
         energy_series.append(energy)
-        fluid = s.kind == L.FLUID
-        rho = s.fields[L.F_RHO, fluid]
+        self._append_diagnostics(diagnostics, energy)
+
+    def _append_diagnostics(self, diagnostics, energy):
+        """One row of diagnostics.csv: time step, density error, energy, max speed, particles removed."""
+        s = self.solver
+        rho = s.fields[L.F_RHO, s.kind == L.FLUID]
         for key, value in (("time_s", s.time_s), ("dt_s", s.dt_s), ("step", s.n_steps),
                            ("max_density_error", float(np.max(np.abs(rho / self.params[L.P_RHO0] - 1.0))) if rho.size else 0.0),
                            ("energy_J_per_m", energy), ("max_speed_mps", float(max_fluid_speed(s.fields, s.kind))),

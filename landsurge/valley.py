@@ -214,9 +214,8 @@ def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | No
         from matplotlib.path import Path as MplPath
 
         outline = MplPath(np.column_stack([ox, oz]))
-        inside = outline.contains_points(np.column_stack([fx, fz]), radius=-1e-9) | \
-            outline.contains_points(np.column_stack([fx, fz]), radius=1e-9)
-        dense_x, dense_z = _densify_closed(np.asarray(ox), np.asarray(oz), 0.1 * s)
+        inside = outline.contains_points(np.column_stack([fx, fz]))  # points on the outline: dropped below
+        dense_x, dense_z = dense_polygon(np.asarray(ox), np.asarray(oz), s)[:2]
         near, _ = cKDTree(np.column_stack([dense_x, dense_z])).query(np.column_stack([fx, fz]))
         keep = ~inside & (near >= 0.5 * s * (1.0 - 1e-6))
         fx, fz = fx[keep], fz[keep]
@@ -243,14 +242,3 @@ def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | No
     return (ParticleSet(x=x, y=y, kind=kind, mass=mass, rho=rho, body=bodies, spacing=s, volume=volume,
                         domain=domain), slide_xi, slide_eta)
 
-
-def _densify_closed(x, z, spacing):
-    xs, zs = [], []
-    n = x.size
-    for i in range(n):
-        x1, z1, x2, z2 = x[i], z[i], x[(i + 1) % n], z[(i + 1) % n]
-        m = max(int(math.ceil(math.hypot(x2 - x1, z2 - z1) / spacing)), 1)
-        u = np.arange(m) / m
-        xs.append(x1 + u * (x2 - x1))
-        zs.append(z1 + u * (z2 - z1))
-    return np.concatenate(xs), np.concatenate(zs)

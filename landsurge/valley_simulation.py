@@ -18,7 +18,7 @@ from scipy.spatial import cKDTree
 from .coupling import CoupledLandslide
 from .output.files import atomic_path, atomic_write_text, write_summary_json, write_timeseries
 from .scene import Scene
-from .simulation import RunResult, Simulation, _progress_bar, divergence_status
+from .simulation import DIAGNOSTIC_COLUMNS, RunResult, Simulation, _progress_bar, divergence_status
 from .sph import layout as L
 
 # a surface particle counts for the water surface when this many fluid particles lie within 2 spacings
@@ -26,14 +26,20 @@ from .sph import layout as L
 SURFACE_MIN_NEIGHBOURS = 4
 
 
-def surface_profile(x, z, x0, width, nbins, spacing):
-    """Top of the connected water in each x bin: max z of particles with enough neighbours (NaN if dry)."""
+def connected_mask(x, z, spacing):
+    """Particles of the water body: at least SURFACE_MIN_NEIGHBOURS fluid particles within 2 spacings."""
+    if x.size == 0:
+        return np.zeros(0, dtype=bool)
+    pts = np.column_stack([x, z])
+    counts = np.array([len(c) for c in cKDTree(pts).query_ball_point(pts, 2.0 * spacing)])
+    return counts >= SURFACE_MIN_NEIGHBOURS
+
+
+def surface_profile(x, z, ok, x0, width, nbins):
+    """Top of the connected water (mask ``ok``) in each x bin (NaN if dry)."""
     top = np.full(nbins, np.nan)
     if x.size == 0:
         return top
-    pts = np.column_stack([x, z])
-    counts = np.array([len(c) for c in cKDTree(pts).query_ball_point(pts, 2.0 * spacing)])
-    ok = counts >= SURFACE_MIN_NEIGHBOURS
     b = np.floor((x[ok] - x0) / width).astype(np.int64)
     inside = (b >= 0) & (b < nbins)
     vals = np.full(nbins, -np.inf)
@@ -122,7 +128,7 @@ class ValleySimulation(Simulation):
         ok = (ix >= 0) & (ix < nx) & (iz >= 0) & (iz < nz)
         return int(np.count_nonzero(self._ground_cells[ix[ok], iz[ok]]))
 
-    def sample_gauges(self, top):
+    def sample_gauges(self, top, x, z, connected):
         """Surface elevation above still water at each gauge (from the surface profile), and the run-up."""
         sp = self.particles.spacing
         values = {}
@@ -132,24 +138,17 @@ class ValleySimulation(Simulation):
             window = top[lo:hi]
             values[f"{g.name}_m"] = float(np.nanmax(window) + 0.5 * sp - self.level) if np.isfinite(window).any() \
                 else math.nan
-        values["runup_m"] = self.runup()
+        values["runup_m"] = self.runup(x, z, connected)
         return values
 
-    def runup(self) -> float:
-        """Height above still water of the highest fluid particle touching the far bank (within 1.5 dx of the
-        ground), counting only particles with neighbours (no isolated droplets)."""
+    def runup(self, x, z, connected) -> float:
+        """Height above still water of the highest fluid particle of the water body (``connected``, no isolated
+        droplets) touching the far bank (within 1.5 dx of the ground)."""
         sp = self.particles.spacing
-        x, z = self.fluid_xz()
-        near = (x > self.far_bank_x) & (z - self.ground_z(x) < 1.5 * sp)
+        near = connected & (x > self.far_bank_x) & (z - self.ground_z(x) < 1.5 * sp)
         if not near.any():
             return math.nan
-        cand_x, cand_z = x[near], z[near]
-        tree = cKDTree(np.column_stack([x, z]))
-        counts = np.array([len(c) for c in tree.query_ball_point(np.column_stack([cand_x, cand_z]), 2.0 * sp)])
-        ok = counts >= SURFACE_MIN_NEIGHBOURS
-        if not ok.any():
-            return math.nan
-        return float(cand_z[ok].max() + 0.5 * sp - self.level)
+        return float(z[near].max() + 0.5 * sp - self.level)
 
     def slide_row(self) -> dict:
         m = self.model
@@ -159,7 +158,7 @@ class ValleySimulation(Simulation):
         fx, fz = m.body.front_point(s)
         cx, cz = m.body.centroid(s)
         loads = m.loads(s)
-        q = getattr(m, "last_fluid_force", (0.0, 0.0, 0.0, 0.0))
+        q = m.last_fluid_force
         row = {"time_s": d.time_s, "s_m": s - self.scene.slide.start_s_m, "front_x_m": float(fx),
                "front_z_m": float(fz), "centre_x_m": cx, "centre_z_m": cz, "v_mps": d.speed_mps,
                "a_mps2": d.acceleration_mps2,
@@ -185,8 +184,7 @@ class ValleySimulation(Simulation):
             snap_dir.mkdir(exist_ok=True)
         columns = {"time_s": [], **{f"{g.name}_m": [] for g in scene.gauges}, "runup_m": []}
         slide_rows = []
-        diagnostics = {"time_s": [], "dt_s": [], "step": [], "max_density_error": [], "energy_J_per_m": [],
-                       "max_speed_mps": [], "fluid_particles_removed": []}
+        diagnostics = {name: [] for name in DIAGNOSTIC_COLUMNS}
         energy_series = []
         envelope = np.full(self.nbins, -np.inf)
         envelope_t = np.full(self.nbins, np.nan)
@@ -293,20 +291,14 @@ class ValleySimulation(Simulation):
     def _record_valley(self, columns, diagnostics, energy_series, slide_rows):
         s = self.solver
         x, z = self.fluid_xz()
-        top = surface_profile(x, z, self.x0, self.particles.spacing, self.nbins, self.particles.spacing)
+        connected = connected_mask(x, z, self.particles.spacing)
+        top = surface_profile(x, z, connected, self.x0, self.particles.spacing, self.nbins)
         columns["time_s"].append(s.time_s)
-        for name, value in self.sample_gauges(top).items():
+        for name, value in self.sample_gauges(top, x, z, connected).items():
             columns[name].append(value)
         energy = self.energy()
         energy_series.append(energy)
-        rho = s.fields[L.F_RHO, s.kind == L.FLUID]
-        from .sph.diagnostics import max_fluid_speed
-
-        for key, value in (("time_s", s.time_s), ("dt_s", s.dt_s), ("step", s.n_steps),
-                           ("max_density_error", float(np.max(np.abs(rho / self.params[L.P_RHO0] - 1.0))) if rho.size else 0.0),
-                           ("energy_J_per_m", energy), ("max_speed_mps", float(max_fluid_speed(s.fields, s.kind))),
-                           ("fluid_particles_removed", s.n_removed)):
-            diagnostics[key].append(value)
+        self._append_diagnostics(diagnostics, energy)
         if slide_rows is not None:
             slide_rows.append(self.slide_row())
         return top

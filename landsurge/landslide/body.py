@@ -199,13 +199,13 @@ class SlideBody:
         return (self.path.tangent_angle(sp + 0.5 * w) - self.path.tangent_angle(sp - 0.5 * w)) / w
 
     def velocity_factors(self, xi, eta, s, ds=None):
-        """dX/ds and d2X/ds2 of material points (central differences), so that a point's velocity is
+        """X, dX/ds and d2X/ds2 of material points (central differences), so that a point's velocity is
         (dX/ds) v and its acceleration (dX/ds) a + (d2X/ds2) v^2."""
         ds = ds or 1e-4 * max(self.length_m, 1e-3)
         xm, zm = self.place(xi, eta, s - ds)
         x0, z0 = self.place(xi, eta, s)
         xp, zp = self.place(xi, eta, s + ds)
-        return ((xp - xm) / (2 * ds), (zp - zm) / (2 * ds),
+        return (x0, z0, (xp - xm) / (2 * ds), (zp - zm) / (2 * ds),
                 (xp - 2 * x0 + xm) / (ds * ds), (zp - 2 * z0 + zm) / (ds * ds))
 
     def outline(self, s, samples_per_edge: int = 8):

@@ -96,6 +96,15 @@ def budget_error(work: dict[str, float], keys=WORK_KEYS) -> float:
     return abs(work["kinetic_energy_J"] - work["kinetic_energy_initial_J"] - total) / scale
 
 
+def state_record(dynamics) -> dict[str, float]:
+    """One time-series row of a slide's motion (SlideDynamics or PrescribedDynamics): t, s, v, a, forces."""
+    row = {"time_s": dynamics.time_s, "s_m": dynamics.position_m, "v_mps": dynamics.speed_mps,
+           "a_mps2": dynamics.acceleration_mps2}
+    row.update(dynamics.forces())
+    row["is_static"] = int(dynamics.is_static)
+    return row
+
+
 class SlideDynamics:
     """Rigid slide on a path: M_eff a = G - B - D - F (empirical) or M a = G + Q - F (coupled).
 
@@ -268,8 +277,4 @@ class SlideDynamics:
 
     def record(self) -> dict[str, float]:
         """One time-series row."""
-        row = {"time_s": self.time_s, "s_m": self.position_m, "v_mps": self.speed_mps,
-               "a_mps2": self.acceleration_mps2}
-        row.update(self.forces())
-        row["is_static"] = int(self.is_static)
-        return row
+        return state_record(self)

@@ -12,7 +12,7 @@ from typing import Callable
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .dynamics import FORCE_KEYS, WORK_KEYS, SlideLoads, budget_error, check_finite, check_step
+from .dynamics import FORCE_KEYS, WORK_KEYS, SlideLoads, budget_error, check_finite, check_step, state_record
 
 
 class PrescribedMotion:
@@ -183,8 +183,4 @@ class PrescribedDynamics:
         return budget_error(self.work(), WORK_KEYS + ("work_prescribed_J",))
 
     def record(self) -> dict[str, float]:
-        row = {"time_s": self.time_s, "s_m": self.position_m, "v_mps": self.speed_mps,
-               "a_mps2": self.acceleration_mps2}
-        row.update(self.forces())
-        row["is_static"] = int(self.is_static)
-        return row
+        return state_record(self)

@@ -82,10 +82,16 @@ class WaterSolver:
         evaluate(self.fields, self.kind, n_active, self.cell_start, self.cell_end, p, o, self.rates)
 
     # ------------------------------------------------------------------ coupling
-    def set_wall_motion(self, body_id, x, y, vx, vy, ax=0.0, ay=0.0):
-        """Set a moving body's wall particles before the next step; values in increasing particle-id order."""
+    def body_particles(self, body_id) -> np.ndarray:
+        """Current array positions of a body's wall particles, in increasing particle-id order (valid until the
+        next step re-sorts the arrays)."""
         idx = np.flatnonzero((self.body == body_id) & (self.kind == L.WALL))
-        idx = idx[np.argsort(self.pid[idx])]
+        return idx[np.argsort(self.pid[idx])]
+
+    def set_wall_motion(self, body_id, x, y, vx, vy, ax=0.0, ay=0.0, index=None):
+        """Set a moving body's wall particles before the next step; values in increasing particle-id order.
+        ``index``: :meth:`body_particles` of this body, if already known since the last step."""
+        idx = self.body_particles(body_id) if index is None else index
         for row, values in ((L.F_X, x), (L.F_Y, y), (L.F_VX, vx), (L.F_VY, vy), (L.F_AXW, ax), (L.F_AYW, ay)):
             self.fields[row, idx] = np.broadcast_to(np.asarray(values, dtype=np.float64), (idx.size,))
 
