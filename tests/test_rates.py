@@ -316,3 +316,50 @@ def test_build_scheme_maps_names_and_constants():
     assert params[L.P_CELL] * options[L.O_CELL_REACH] >= 2.0 * h  # the scanned cells cover the support
     assert options[L.O_NCX] * params[L.P_CELL] >= DOMAIN.xmax - DOMAIN.xmin
     assert options[L.O_NCY] * params[L.P_CELL] >= DOMAIN.ymax - DOMAIN.ymin
+
+
+@pytest.mark.parametrize("walls", ["adami", "dynamic"])
+def test_dry_wall_skip_changes_nothing(walls):
+    """Wall particles with no fluid in their neighbour cells are marked dry and their sums skipped
+    (mark_dry_walls): the rates and wall pressures still equal the all-pairs reference, and no dry wall
+    particle has a fluid particle within the kernel support (brute force)."""
+    from landsurge.sph.cells import sort_by_cell_into
+    from landsurge.sph.rates import mark_dry_walls
+
+    params, options, h, ph = scheme(solver_config(walls=walls))
+    fields, kind, body = make_particles(3)
+    # a dry wall block, far from the water, and its copy in the arrays
+    gx, gy = np.meshgrid(np.arange(0.0, 0.06, DX), np.arange(0.15, 0.195, DX))
+    extra = gx.size
+    add = np.zeros((L.N_FIELDS, extra))
+    add[L.F_X], add[L.F_Y] = gx.ravel(), gy.ravel()
+    add[L.F_RHO], add[L.F_MASS] = RHO0, RHO0 * DX * DX
+    add[L.F_X0:L.F_RHO0 + 1] = np.nan
+    add[L.F_P] = np.nan
+    fields = np.concatenate([fields, add], axis=1)
+    kind = np.concatenate([kind, np.full(extra, L.WALL)]).astype(np.int64)
+    n = kind.size
+    ncell = options[L.O_NCX] * options[L.O_NCY]
+    order, cs, ce = np.empty(n, np.int64), np.zeros(ncell, np.int64), np.zeros(ncell, np.int64)
+    cell_index, cell_fluid = np.empty(n, np.int64), np.zeros(ncell, np.int64)
+    n_active = sort_by_cell_into(fields[L.F_X], fields[L.F_Y], kind, params[L.P_XMIN], params[L.P_YMIN],
+                                 params[L.P_CELL], options[L.O_NCX], options[L.O_NCY], order, cs, ce, cell_index,
+                                 cell_fluid)
+    fields = np.ascontiguousarray(fields[:, order])
+    kind = np.ascontiguousarray(kind[order])
+    assert cell_fluid.sum() == np.count_nonzero(kind[:n_active] == L.FLUID)
+    dry = mark_dry_walls(fields, kind, n_active, cell_fluid, params, options)
+    is_dry = fields[L.F_DRY, :n_active] != 0.0
+    assert dry == is_dry.sum() >= extra // 2
+    assert np.all(kind[:n_active][is_dry] == L.WALL)
+    fl = kind[:n_active] == L.FLUID
+    fx, fy = fields[L.F_X, :n_active][fl], fields[L.F_Y, :n_active][fl]
+    for i in np.flatnonzero(is_dry):
+        r2 = (fields[L.F_X, i] - fx) ** 2 + (fields[L.F_Y, i] - fy) ** 2
+        assert r2.min() >= (2.0 * h) ** 2
+    rates = np.full((L.N_RATES, n), np.nan)
+    evaluate(fields, kind, n_active, cs, ce, params, options, rates)
+    p, rho, ref = reference(fields, kind, n_active, ph)
+    assert_rates_match(rates, ref, n_active, f"dry skip {walls}")
+    if walls == "adami":
+        np.testing.assert_allclose(fields[L.F_P, :n_active], p, rtol=1e-9, atol=1e-6)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .layout import REMOVED
+from .layout import FLUID, REMOVED
 
 
 @njit(cache=True)
@@ -29,12 +29,28 @@ def sort_by_cell(x, y, kind, xmin, ymin, cell_size, ncx, ncy, order, cell_start,
 
     Fills ``order`` (new position k holds old particle order[k]) and the
     ``cell_start``/``cell_end`` ranges in the new order; returns the number of
-    particles kept (inside the grid and not removed).
+    particles kept (inside the grid and not removed).  Allocates its scratch; the time loop calls
+    :func:`sort_by_cell_into`, which allocates nothing.
     """
+    cell_index = np.empty(x.shape[0], dtype=np.int64)
+    cell_fluid = np.empty(ncx * ncy, dtype=np.int64)
+    return sort_by_cell_into(x, y, kind, xmin, ymin, cell_size, ncx, ncy, order, cell_start, cell_end,
+                             cell_index, cell_fluid)
+
+
+@njit(cache=True)
+def sort_by_cell_into(x, y, kind, xmin, ymin, cell_size, ncx, ncy, order, cell_start, cell_end, cell_index,
+                      cell_fluid):
+    """:func:`sort_by_cell` with caller-owned scratch: ``cell_index`` (n) and ``cell_fluid`` (ncx ncy), which
+    receives the number of fluid particles in each cell (used to skip wall particles with no water near).
+    The counts are gathered in ``cell_end`` and turned into insertion pointers in place, so the order is the
+    stable one (by cell, then by old index; particles outside the grid or removed last)."""
     n = x.shape[0]
     ncell = ncx * ncy
-    counts = np.zeros(ncell + 1, dtype=np.int64)
-    cell_index = np.empty(n, dtype=np.int64)
+    for c in range(ncell):
+        cell_end[c] = 0
+        cell_fluid[c] = 0
+    outside = 0
     for i in range(n):
         c = ncell
         if kind[i] != REMOVED:
@@ -42,20 +58,29 @@ def sort_by_cell(x, y, kind, xmin, ymin, cell_size, ncx, ncy, order, cell_start,
             if cx >= 0:
                 c = cy * ncx + cx
         cell_index[i] = c
-        counts[c] += 1
-    offset = 0
-    for c in range(ncell + 1):
-        cnt = counts[c]
-        counts[c] = offset
         if c < ncell:
-            cell_start[c] = offset
-            cell_end[c] = offset + cnt
+            cell_end[c] += 1
+            if kind[i] == FLUID:
+                cell_fluid[c] += 1
+        else:
+            outside += 1
+    offset = 0
+    for c in range(ncell):
+        cnt = cell_end[c]
+        cell_start[c] = offset
+        cell_end[c] = offset  # insertion pointer; ends at offset + cnt
         offset += cnt
+    n_active = offset
+    k_out = n_active
     for i in range(n):
         c = cell_index[i]
-        order[counts[c]] = i
-        counts[c] += 1
-    return cell_end[ncell - 1]
+        if c < ncell:
+            order[cell_end[c]] = i
+            cell_end[c] += 1
+        else:
+            order[k_out] = i
+            k_out += 1
+    return n_active
 
 
 @njit(cache=True, parallel=True)

@@ -13,16 +13,16 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .cells import permute_ints, permute_rows, sort_by_cell
+from .cells import permute_ints, permute_rows, sort_by_cell_into
 from .corrections import reinitialise_density
 from .integrators import corrector_stage, predictor_stage, save_start_of_step
 from .layout import (
     F_MASS, F_RHO, F_VX, F_VY, F_X, F_Y, FLUID, N_SORTED_FIELDS, O_NCX, O_NCY, O_REINIT,
     O_REINIT_EVERY, O_VISCOSITY, P_C0, P_CELL, P_CFL, P_DT_FIXED, P_DT_MAX, P_H, P_NU, P_RHO0,
-    P_XMAX, P_XMIN, P_YMAX, P_YMIN, R_AX, R_AY, R_VISC_DT, REINIT_NONE, REMOVED, STATUS_DENSITY,
+    P_DAMP_RATE, P_DAMP_X0, P_DAMP_X1, P_XMAX, P_XMIN, P_YMAX, P_YMIN, R_AX, R_AY, R_VISC_DT, REINIT_NONE, REMOVED, STATUS_DENSITY,
     STATUS_DT_COLLAPSE, STATUS_NONFINITE, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL,
 )
-from .rates import evaluate
+from .rates import evaluate, mark_dry_walls
 
 # slots of the loop's running scalars (float64 array carried between calls)
 S_TIME = 0
@@ -36,7 +36,8 @@ S_STATUS = 7
 S_STATUS_PARTICLE = 8
 S_DT_MIN = 9
 S_DT_MAX_SEEN = 10
-N_SCALARS = 11
+S_DRY_WALLS = 11  # dry wall particles in the last step (their SPH sums skipped)
+N_SCALARS = 12
 
 
 @njit(cache=True)
@@ -130,12 +131,38 @@ def check_fluid(fields, kind, n_active, rho0, flags, errors):
     return worst, bad
 
 
+@njit(cache=True, parallel=True)
+def damp_velocities(fields, kind, n_active, params, dt):
+    """Sponge layer of an absorbing end: in x0 <= x <= x1 each fluid velocity relaxes as dv/dt = -sigma(x) v,
+    sigma = sigma_max ((x - x0)/(x1 - x0))^2, integrated exactly over the step, v <- v exp(-sigma dt)
+    (a sponge layer, Israeli & Orszag 1981, J. Comput. Phys. 41; the passive absorption by a damping zone of
+    DualSPHysics, Altomare et al. 2017, Coast. Eng. 127): the gradual ramp keeps the reflection from the zone's
+    start small, its strength absorbs the wave before it meets the end wall."""
+    x0 = params[P_DAMP_X0]
+    x1 = params[P_DAMP_X1]
+    rate = params[P_DAMP_RATE]
+    inv = 1.0 / (x1 - x0)
+    for i in prange(n_active):
+        if kind[i] != FLUID:
+            continue
+        x = fields[F_X, i]
+        if x <= x0:
+            continue
+        xi = (x - x0) * inv
+        if xi > 1.0:
+            xi = 1.0
+        f = math.exp(-rate * xi * xi * dt)
+        fields[F_VX, i] *= f
+        fields[F_VY, i] *= f
+
+
 @njit(cache=True)
 def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, flags,
-              cell_start, cell_end, order, params, options, scalars, t_stop, max_steps):
+              cell_start, cell_end, cell_fluid, order, params, options, scalars, t_stop, max_steps):
     """Advance until scalars[S_TIME] >= t_stop or ``max_steps`` steps; returns the number of steps taken.
 
-    Each step: counting-sort by cell (cells 2.25h wide, valid for the whole step); rates at t^n;
+    Each step: counting-sort by cell (cells 2.25h wide, valid for the whole step; no allocation); wall
+    particles with no fluid in their neighbour cells marked dry (their sums skipped); rates at t^n;
     time step; predictor; rates at t^(n+1/2); corrector; density filter every N steps; open-boundary
     removal; NaN/Inf and density checks.  On failure scalars[S_STATUS] is set and the loop stops.
     """
@@ -149,12 +176,13 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
     reinit_every = options[O_REINIT_EVERY]
     taken = 0
     while taken < max_steps and scalars[S_TIME] < t_stop:
-        n_active = sort_by_cell(fields[F_X], fields[F_Y], kind, xmin, ymin, cell, ncx, ncy,
-                                order, cell_start, cell_end)
+        n_active = sort_by_cell_into(fields[F_X], fields[F_Y], kind, xmin, ymin, cell, ncx, ncy,
+                                     order, cell_start, cell_end, int_scratch, cell_fluid)
         permute_rows(fields, order, N_SORTED_FIELDS, sort_scratch)
         permute_ints(kind, order, int_scratch)
         permute_ints(body, order, int_scratch)
         permute_ints(pid, order, int_scratch)
+        scalars[S_DRY_WALLS] = mark_dry_walls(fields, kind, n_active, cell_fluid, params, options)
         # particles that left the cell grid are removed (counted) before they are integrated
         for i in range(n_active, n):
             if kind[i] == FLUID:
@@ -178,6 +206,8 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
         predictor_stage(fields, kind, body, rates, n_active, dt, params, options)
         evaluate(fields, kind, n_active, cell_start, cell_end, params, options, rates)
         corrector_stage(fields, kind, body, rates, n_active, dt, params, options)
+        if params[P_DAMP_RATE] > 0.0:
+            damp_velocities(fields, kind, n_active, params, dt)
         step = int(scalars[S_STEP]) + 1
         if options[O_REINIT] != REINIT_NONE and reinit_every > 0 and step % reinit_every == 0:
             reinitialise_density(fields, kind, n_active, cell_start, cell_end, params, options, rates, work)

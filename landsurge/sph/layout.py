@@ -34,7 +34,8 @@ F_RHO0 = 12
 F_P = 13  # pressure from the equation of state (Adami walls: extrapolated)
 F_P_OVER_RHO2 = 14  # p / rho^2 and m / rho, computed once per evaluation for the pair loop
 F_VOLUME = 15
-N_FIELDS = 16
+F_DRY = 16  # 1: a wall particle with no fluid in its neighbour cells this step (its SPH sums are skipped)
+N_FIELDS = 17
 # fields carried when particles are re-sorted (the start-of-step copies are not needed across steps)
 N_SORTED_FIELDS = 8
 
@@ -79,7 +80,10 @@ P_LJ_P2 = 25
 P_DT_MAX = 26
 P_WALL_VISC_FACTOR = 27  # viscous terms between fluid and no-slip walls are scaled by this
 P_CONTACT_R0 = 28  # > 0: fluid-wall contact repulsion acts within this distance (dummy/dynamic walls)
-N_PARAMS = 29
+P_DAMP_X0 = 29  # absorbing end: fluid velocities are relaxed between x0 and x1 at up to P_DAMP_RATE (1/s)
+P_DAMP_X1 = 30
+P_DAMP_RATE = 31  # 0: no damping zone
+N_PARAMS = 32
 
 # options: integer choices
 O_KERNEL = 0

@@ -16,7 +16,7 @@ from numba import njit, prange
 
 from .kernels import kernel_shape, kernel_shape_derivative_over_q
 from .layout import (
-    DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_MASS, F_P, F_P_OVER_RHO2, F_RHO, F_VOLUME, F_VX, F_VY, F_X, F_Y,
+    DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_DRY, F_MASS, F_P, F_P_OVER_RHO2, F_RHO, F_VOLUME, F_VX, F_VY, F_X, F_Y,
     FLUID,
     O_CELL_REACH, O_DIFFUSION, O_KERNEL, O_NCX, O_NCY, O_VISCOSITY, O_WALL, O_WALL_CONTACT, O_WALL_NO_SLIP, O_WALL_PRESSURE_CLAMP, O_XSPH,
     P_ALPHA, P_B, P_C0, P_CELL, P_DELTA, P_ETA2, P_GAMMA, P_GX, P_GY, P_H, P_KERNEL_NORM,
@@ -86,6 +86,10 @@ def adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, op
     clamp = options[O_WALL_PRESSURE_CLAMP] != 0
     for i in prange(n_active):
         if kind[i] != WALL:
+            continue
+        if fields[F_DRY, i] != 0.0:  # no fluid in the neighbour cells: the sums below would be empty
+            fields[F_P, i] = 0.0
+            fields[F_RHO, i] = tait_density(0.0, params[P_RHO0], params[P_B], params[P_GAMMA])
             continue
         xi = fields[F_X, i]
         yi = fields[F_Y, i]
@@ -222,6 +226,8 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
         visc_dt = 0.0
         n_neigh = 0
         cx, cy = cell_rows(xi, yi, params, options)
+        if ki == WALL and fields[F_DRY, i] != 0.0:
+            cx = -1  # a dry wall particle: no fluid in its neighbour cells, so every sum is zero
         if cx >= 0:
             lo = max(cx - reach, 0)
             hi = min(cx + reach, ncx - 1)
@@ -306,3 +312,32 @@ def evaluate(fields, kind, n_active, cell_start, cell_end, params, options, rate
     if options[O_WALL] == WALL_ADAMI:
         adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, options)
     compute_rates(fields, kind, n_active, cell_start, cell_end, params, options, rates)
+
+
+@njit(cache=True, parallel=True)
+def mark_dry_walls(fields, kind, n_active, cell_fluid, params, options):
+    """F_DRY = 1 for each wall particle with no fluid particle in the (2 reach + 1)^2 cells around it (from the
+    per-cell fluid counts of the sort); its wall pressure and rates are then skipped.  The neighbour loops scan
+    exactly these cells, so the result is identical: a dry region costs a few cell lookups per wall particle
+    instead of its neighbour sums.  Returns the number of dry wall particles."""
+    ncx = options[O_NCX]
+    ncy = options[O_NCY]
+    reach = options[O_CELL_REACH]
+    for i in prange(n_active):
+        fields[F_DRY, i] = 0.0
+        if kind[i] != WALL:
+            continue
+        cx, cy = cell_rows(fields[F_X, i], fields[F_Y, i], params, options)
+        if cx < 0:
+            continue
+        wet = 0
+        for row in range(max(cy - reach, 0), min(cy + reach, ncy - 1) + 1):
+            for col in range(max(cx - reach, 0), min(cx + reach, ncx - 1) + 1):
+                wet += cell_fluid[row * ncx + col]
+        if wet == 0:
+            fields[F_DRY, i] = 1.0
+    dry = 0
+    for i in range(n_active):
+        if fields[F_DRY, i] != 0.0:
+            dry += 1
+    return dry

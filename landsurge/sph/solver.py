@@ -44,6 +44,7 @@ class WaterSolver:
         ncell = int(self.options[L.O_NCX] * self.options[L.O_NCY])
         self.cell_start = np.zeros(ncell, dtype=np.int64)
         self.cell_end = np.zeros(ncell, dtype=np.int64)
+        self.cell_fluid = np.zeros(ncell, dtype=np.int64)
         self.order = np.arange(n, dtype=np.int64)
         self.scalars = np.zeros(N_SCALARS)
         self.n_bodies = int(self.body.max()) if n else 0
@@ -56,8 +57,8 @@ class WaterSolver:
         start = time.perf_counter()
         saved = self.fields.copy(), self.kind.copy(), self.body.copy(), self.pid.copy(), self.scalars.copy()
         run_steps(self.fields, self.kind, self.body, self.pid, self.rates, self.sort_scratch, self.int_scratch,
-                  self.work, self.flags, self.cell_start, self.cell_end, self.order, self.params, self.options,
-                  self.scalars, 0.0, 1)
+                  self.work, self.flags, self.cell_start, self.cell_end, self.cell_fluid, self.order, self.params,
+                  self.options, self.scalars, 0.0, 1)
         self.fields[...], self.kind[...], self.body[...], self.pid[...], self.scalars[...] = saved
         self.refresh_pressure()
         self.compile_time_s = time.perf_counter() - start
@@ -66,8 +67,9 @@ class WaterSolver:
     def advance(self, t_stop: float, max_steps: int = 2**62) -> int:
         """Run compiled steps until time t_stop or max_steps; returns steps taken."""
         return int(run_steps(self.fields, self.kind, self.body, self.pid, self.rates, self.sort_scratch,
-                             self.int_scratch, self.work, self.flags, self.cell_start, self.cell_end, self.order,
-                             self.params, self.options, self.scalars, float(t_stop), int(max_steps)))
+                             self.int_scratch, self.work, self.flags, self.cell_start, self.cell_end,
+                             self.cell_fluid, self.order, self.params, self.options, self.scalars, float(t_stop),
+                             int(max_steps)))
 
     def refresh_pressure(self) -> None:
         """Sort, then evaluate pressures and rates at the current state (for probes and snapshots)."""
@@ -79,6 +81,7 @@ class WaterSolver:
         self.kind[:] = self.kind[self.order]
         self.body[:] = self.body[self.order]
         self.pid[:] = self.pid[self.order]
+        self.fields[L.F_DRY] = 0.0  # every wall particle's sums are evaluated here
         evaluate(self.fields, self.kind, n_active, self.cell_start, self.cell_end, p, o, self.rates)
 
     # ------------------------------------------------------------------ coupling
