@@ -348,10 +348,12 @@ def test_dry_wall_skip_changes_nothing(walls):
     fields = np.ascontiguousarray(fields[:, order])
     kind = np.ascontiguousarray(kind[order])
     assert cell_fluid.sum() == np.count_nonzero(kind[:n_active] == L.FLUID)
-    dry = mark_dry_walls(fields, kind, n_active, cell_fluid, params, options)
+    body = np.concatenate([body, np.ones(extra, dtype=np.int64)])[order]  # moving walls: their sums are kept
+    dry = mark_dry_walls(fields, kind, body, n_active, cell_fluid, params, options)
     is_dry = fields[L.F_DRY, :n_active] != 0.0
     assert dry == is_dry.sum() >= extra // 2
     assert np.all(kind[:n_active][is_dry] == L.WALL)
+    assert not np.any(fields[L.F_DRY, :n_active] == 2.0)  # no fixed walls in this set
     fl = kind[:n_active] == L.FLUID
     fx, fy = fields[L.F_X, :n_active][fl], fields[L.F_Y, :n_active][fl]
     for i in np.flatnonzero(is_dry):
@@ -363,3 +365,42 @@ def test_dry_wall_skip_changes_nothing(walls):
     assert_rates_match(rates, ref, n_active, f"dry skip {walls}")
     if walls == "adami":
         np.testing.assert_allclose(fields[L.F_P, :n_active], p, rtol=1e-9, atol=1e-6)
+
+
+def test_fixed_wall_force_sums_skipped_without_changing_the_fluid():
+    """Wet fixed-wall particles (body 0, not dynamic) are marked 2: their pressure is still extrapolated, their own
+    rate sums (a force nobody reads) are skipped, and every fluid rate still equals the all-pairs reference."""
+    from landsurge.sph.cells import sort_by_cell_into
+    from landsurge.sph.rates import mark_dry_walls
+
+    params, options, h, ph = scheme(solver_config(walls="adami"))
+    fields, kind, body = make_particles(5)
+    n = kind.size
+    ncell = options[L.O_NCX] * options[L.O_NCY]
+    order, cs, ce = np.empty(n, np.int64), np.zeros(ncell, np.int64), np.zeros(ncell, np.int64)
+    n_active = sort_by_cell_into(fields[L.F_X], fields[L.F_Y], kind, params[L.P_XMIN], params[L.P_YMIN],
+                                 params[L.P_CELL], options[L.O_NCX], options[L.O_NCY], order, cs, ce,
+                                 np.empty(n, np.int64), np.zeros(ncell, np.int64))
+    fields = np.ascontiguousarray(fields[:, order])
+    kind = np.ascontiguousarray(kind[order])
+    fixed = np.zeros(n, dtype=np.int64)          # every wall particle belongs to the fixed walls
+    cell_fluid = np.zeros(ncell, np.int64)
+    for i in range(n_active):
+        if kind[i] == L.FLUID:
+            c = int((fields[L.F_Y, i] - params[L.P_YMIN]) // params[L.P_CELL]) * options[L.O_NCX] + \
+                int((fields[L.F_X, i] - params[L.P_XMIN]) // params[L.P_CELL])
+            cell_fluid[c] += 1
+    mark_dry_walls(fields, kind, fixed, n_active, cell_fluid, params, options)
+    wall = kind[:n_active] == L.WALL
+    assert np.all(fields[L.F_DRY, :n_active][wall] > 0.0) and np.any(fields[L.F_DRY, :n_active] == 2.0)
+    rates = np.full((L.N_RATES, n), np.nan)
+    evaluate(fields, kind, n_active, cs, ce, params, options, rates)
+    p, rho, ref = reference(fields, kind, n_active, ph)
+    fl = kind[:n_active] == L.FLUID
+    for name, row in ROWS.items():
+        want = ref[name][fl]
+        scale = np.max(np.abs(want)) if want.size else 0.0
+        np.testing.assert_allclose(rates[row, :n_active][fl], want, rtol=1e-9, atol=1e-9 * scale + 1e-300,
+                                   err_msg=name)
+    np.testing.assert_allclose(fields[L.F_P, :n_active], p, rtol=1e-9, atol=1e-6)
+    assert np.all(rates[L.R_AX, :n_active][wall] == 0.0)

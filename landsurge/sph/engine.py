@@ -182,7 +182,7 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
         permute_ints(kind, order, int_scratch)
         permute_ints(body, order, int_scratch)
         permute_ints(pid, order, int_scratch)
-        scalars[S_DRY_WALLS] = mark_dry_walls(fields, kind, n_active, cell_fluid, params, options)
+        scalars[S_DRY_WALLS] = mark_dry_walls(fields, kind, body, n_active, cell_fluid, params, options)
         # particles that left the cell grid are removed (counted) before they are integrated
         for i in range(n_active, n):
             if kind[i] == FLUID:

@@ -87,7 +87,7 @@ def adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, op
     for i in prange(n_active):
         if kind[i] != WALL:
             continue
-        if fields[F_DRY, i] != 0.0:  # no fluid in the neighbour cells: the sums below would be empty
+        if fields[F_DRY, i] == 1.0:  # no fluid in the neighbour cells: the sums below would be empty
             fields[F_P, i] = 0.0
             fields[F_RHO, i] = tait_density(0.0, params[P_RHO0], params[P_B], params[P_GAMMA])
             continue
@@ -227,7 +227,7 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
         n_neigh = 0
         cx, cy = cell_rows(xi, yi, params, options)
         if ki == WALL and fields[F_DRY, i] != 0.0:
-            cx = -1  # a dry wall particle: no fluid in its neighbour cells, so every sum is zero
+            cx = -1  # a dry wall particle (no fluid near: every sum is zero) or a fixed one (nobody reads its force)
         if cx >= 0:
             lo = max(cx - reach, 0)
             hi = min(cx + reach, ncx - 1)
@@ -315,11 +315,14 @@ def evaluate(fields, kind, n_active, cell_start, cell_end, params, options, rate
 
 
 @njit(cache=True, parallel=True)
-def mark_dry_walls(fields, kind, n_active, cell_fluid, params, options):
+def mark_dry_walls(fields, kind, body, n_active, cell_fluid, params, options):
     """F_DRY = 1 for each wall particle with no fluid particle in the (2 reach + 1)^2 cells around it (from the
     per-cell fluid counts of the sort); its wall pressure and rates are then skipped.  The neighbour loops scan
     exactly these cells, so the result is identical: a dry region costs a few cell lookups per wall particle
-    instead of its neighbour sums.  Returns the number of dry wall particles."""
+    instead of its neighbour sums.  F_DRY = 2 for a wet wall particle of the fixed walls (body 0) that is not a
+    dynamic boundary particle: its pressure is extrapolated as usual, but its rate sums (the fluid's force on
+    it, read back only for moving bodies) are skipped; dynamic walls keep them (their continuity equation).
+    Returns the number of dry wall particles."""
     ncx = options[O_NCX]
     ncy = options[O_NCY]
     reach = options[O_CELL_REACH]
@@ -336,8 +339,10 @@ def mark_dry_walls(fields, kind, n_active, cell_fluid, params, options):
                 wet += cell_fluid[row * ncx + col]
         if wet == 0:
             fields[F_DRY, i] = 1.0
+        elif body[i] == 0 and options[O_WALL] != WALL_DYNAMIC:
+            fields[F_DRY, i] = 2.0
     dry = 0
     for i in range(n_active):
-        if fields[F_DRY, i] != 0.0:
+        if fields[F_DRY, i] == 1.0:
             dry += 1
     return dry

@@ -99,7 +99,9 @@ class WaterSolver:
             self.fields[row, idx] = np.broadcast_to(np.asarray(values, dtype=np.float64), (idx.size,))
 
     def body_forces(self) -> np.ndarray:
-        """Fluid force (N/m) on each body 0..n_bodies (row 0: fixed walls) from the last step's rates."""
+        """Fluid force (N/m) on each moving body 1..n_bodies from the last step's rates (row 0, the fixed walls, is
+        zero after a time step: nobody reads it, so their force sums are skipped; after
+        :meth:`refresh_pressure` it holds their force)."""
         return body_forces(self.fields, self.kind, self.body, self.rates, self.n_bodies)
 
     # ------------------------------------------------------------------ state
