@@ -226,7 +226,7 @@ def estimated_particles(scene) -> float:
 
     dx = scene.resolution.dx_m
     if scene.valley is not None:
-        pts = np.asarray(scene.valley.profile_m, dtype=float)
+        pts = np.asarray(scene.valley.model_profile_m, dtype=float)
         x = np.linspace(pts[0, 0], pts[-1, 0], 4001)
         depth = np.maximum(scene.valley.water_level_m - np.interp(x, pts[:, 0], pts[:, 1]), 0.0)
         area = float(np.sum(0.5 * (depth[1:] + depth[:-1]) * np.diff(x)))

@@ -59,3 +59,88 @@ def run_benchmark(sizes, steps=200, threads=None, overrides=()) -> pd.DataFrame:
 def state_bytes(solver) -> int:
     """Memory held by the solver's per-particle and per-cell arrays."""
     return sum(v.nbytes for v in vars(solver).values() if isinstance(v, np.ndarray))
+
+
+def thread_scaling(sizes, steps=200, overrides=()) -> pd.DataFrame:
+    """The throughput table at 1 thread and at every thread numba has: speed-up and parallel efficiency."""
+    import numba
+
+    most = int(numba.config.NUMBA_NUM_THREADS)
+    tables = [run_benchmark(sizes, steps=steps, threads=t, overrides=overrides) for t in sorted({1, most})]
+    numba.set_num_threads(most)
+    out = pd.concat(tables, ignore_index=True)
+    one = out[out["threads"] == 1].set_index("fluid_particles")["particle_steps_per_s"]
+    out["speedup_vs_1_thread"] = [r.particle_steps_per_s / one.get(r.fluid_particles, math.nan)
+                                  for r in out.itertuples()]
+    out["parallel_efficiency"] = out["speedup_vs_1_thread"] / out["threads"]
+    return out
+
+
+# the cases of the "model only what a scene needs" comparison: (label, study, overrides)
+TERM_CASES = [
+    ("dam break, default", "dam_break_zhou", []),
+    ("dam break, no viscosity", "dam_break_zhou", ["solver.viscosity.name=none"]),
+    ("dam break, no density diffusion", "dam_break_zhou", ["solver.density_diffusion.name=none"]),
+    ("still tank, default", "still_tank", []),
+]
+
+
+def term_costs(n_fluid=20_000, steps=100, repeats=5) -> pd.DataFrame:
+    """Time per particle-step of scenes that enable different terms, at about the same particle count: a
+    term a scene switches off, or water at rest, must not cost more per particle than the dam break.  The cases
+    are timed in turn, ``repeats`` blocks of ``steps`` steps each, and each keeps its fastest block (timings on
+    a shared virtual machine vary by 20 %; interleaving exposes every case to the same noise)."""
+    from .sph.engine import S_DRY_WALLS
+
+    sims = []
+    for label, study, over in TERM_CASES:
+        scene0 = load_scene(study_path(study), ["output.snapshot_interval_s=null"])
+        area = sum((b.x_max_m - b.x_min_m) * (b.y_max_m - b.y_min_m) for b in scene0.water.blocks)
+        dx = math.sqrt(area / n_fluid)
+        scene = load_scene(study_path(study), [f"resolution.dx_m={dx!r}", "output.snapshot_interval_s=null",
+                                               "output.progress=false", *over])
+        sim = Simulation(scene)
+        sim.solver.compile()
+        sim.solver.advance(math.inf, max_steps=10)
+        sims.append((label, sim))
+    best = [math.inf] * len(sims)
+    for _ in range(max(repeats, 1)):
+        for k, (_, sim) in enumerate(sims):
+            start = time.perf_counter()
+            done = sim.solver.advance(math.inf, max_steps=steps)
+            best[k] = min(best[k], (time.perf_counter() - start) / max(done, 1))
+    rows = []
+    for (label, sim), per_step in zip(sims, best):
+        n = sim.n_fluid + sim.n_wall
+        rows.append({"case": label, "fluid_particles": sim.n_fluid, "wall_particles": sim.n_wall,
+                     "dry_wall_particles": int(sim.solver.scalars[S_DRY_WALLS]), "steps": steps,
+                     "best_time_per_step_ms": 1e3 * per_step, "ns_per_particle_step": 1e9 * per_step / n,
+                     "ns_per_fluid_particle_step": 1e9 * per_step / sim.n_fluid})
+    return pd.DataFrame(rows)
+
+
+def time_to_solution(presets=("draft", "standard"), studies=("dam_break_zhou", "reservoir_landslide"),
+                     out_dir="reports/bench_solution") -> pd.DataFrame:
+    """Full runs of each study at each fidelity preset: particles, steps, run and compile time, and the
+    expected error of the preset from the shipped convergence data."""
+    from pathlib import Path
+
+    from .fidelity import expected_errors, format_error, scene_kind, scene_level
+    from .runner import run_scene
+
+    rows = []
+    for study in studies:
+        for preset in presets:
+            scene = load_scene(study_path(study), [f"resolution.fidelity={preset}", "output.snapshot_interval_s=null"])
+            start = time.perf_counter()
+            result = run_scene(scene, Path(out_dir) / f"{study}_{preset}", progress=False, snapshots=False,
+                               plots=False)
+            wall = time.perf_counter() - start
+            s = result.summary
+            errs = expected_errors(scene_kind(scene), scene_level(scene))
+            rows.append({"study": study, "preset": preset, "dx_m": scene.resolution.dx_m,
+                         "fluid_particles": s.get("n_fluid_particles"), "steps": s.get("n_steps"),
+                         "simulated_time_s": s.get("simulated_time_s"), "run_time_s": s.get("run_time_s"),
+                         "compile_time_s": s.get("compile_time_s"), "wall_time_s": wall, "status": s.get("status"),
+                         "expected_error": "; ".join(f"{e['label']} {format_error(e)}" for e in errs)})
+    return pd.DataFrame(rows)

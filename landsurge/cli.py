@@ -28,20 +28,38 @@ def main():
 @click.option("--t-end", "t_end_s", type=float, default=None, help="end time in seconds (overrides time.t_end_s)")
 @click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE",
               help="override any scene field by its dotted path, e.g. --set solver.kernel.name=quadratic")
+@click.option("--fidelity", type=click.Choice(["screening", "draft", "standard", "fine"]), default=None,
+              help="a named resolution instead of a spacing: dx = min(H/40, T/10) / r, r = 0.5, 1, 2 "
+              "(screening: the empirical equations only, no SPH)")
+@click.option("--target-error", "target_error", type=click.FloatRange(0.0, 1.0, min_open=True), default=None,
+              help="relative error wanted (e.g. 0.05): the coarsest spacing the convergence data says meets it")
+@click.option("--target-measure", "target_measure", default=None,
+              help="the result --target-error applies to (default: all of the reference study's results)")
 @click.option("--progress/--no-progress", default=True, help="show a progress bar")
 @click.option("--live", is_flag=True, help="watch the run: a matplotlib window, or headless DIR/live.png "
               "rewritten every few seconds (costs at most 5 % of the run time; reported as live_time_s)")
 @click.option("--live-every", "live_every_s", type=float, default=3.0, show_default=True,
               help="seconds of wall time between live redraws (at least)")
-def run(scene_file, out_dir, dx_m, t_end_s, assignments, progress, live, live_every_s):
+def run(scene_file, out_dir, dx_m, t_end_s, assignments, fidelity, target_error, target_measure, progress, live,
+        live_every_s):
     """Run SCENE_FILE and write summary.json, timeseries.csv/.xlsx, probe PNGs and VTK snapshots."""
+    given = [name for name, v in (("--dx", dx_m), ("--fidelity", fidelity), ("--target-error", target_error))
+             if v is not None]
+    if len(given) > 1:
+        _fail(f"give one of --dx, --fidelity and --target-error (got {' and '.join(given)})")
+    if target_measure is not None and target_error is None:
+        _fail("--target-measure needs --target-error")
     overrides = list(assignments)
     if dx_m is not None:
         overrides.append(f"resolution.dx_m={dx_m!r}")
+    if fidelity is not None:
+        overrides.append(f"resolution.fidelity={fidelity}")
     if t_end_s is not None:
         overrides.append(f"time.t_end_s={t_end_s!r}")
     try:
         scene = load_scene(scene_file, overrides)
+        if target_error is not None:
+            scene = _scene_for_target(scene_file, overrides, scene, target_error, target_measure)
     except SceneError as err:
         _fail(str(err))
     from .runner import default_out_dir, run_scene
@@ -58,6 +76,11 @@ def run(scene_file, out_dir, dx_m, t_end_s, assignments, progress, live, live_ev
     click.echo(f"{scene.name}: {s['status']}; {s['n_fluid_particles']} fluid + {s['n_wall_particles']} wall particles, "
                f"{s['n_steps']} steps to t = {s['simulated_time_s']:.4g} s in {s['run_time_s']:.1f} s "
                f"(+{s['compile_time_s']:.1f} s compile); results in {result.out_dir}")
+    if s.get("fidelity") == "screening":
+        vals = ", ".join(f"{k[len('screen_'):]} {s[k]:.3g}" for k in s if k.startswith("screen_")
+                         and isinstance(s[k], (int, float)))
+        click.echo(f"  empirical screening only (no SPH): {vals}; inside the validity ranges: "
+                   f"{s.get('inside_validity')}")
     if "max_slide_speed_mps" in s:
         def fmt(key, unit):
             value = s.get(key)
@@ -71,6 +94,10 @@ def run(scene_file, out_dir, dx_m, t_end_s, assignments, progress, live, live_ev
         click.echo(f"  note: the requested time step solver.integrator.dt_fixed_s = "
                    f"{scene.solver.integrator.dt_fixed_s:g} s exceeded the stable limit in {s['dt_capped_steps']} of "
                    f"{s['n_steps']} steps; those steps used the stable step (largest taken {s['dt_max_s']:.3g} s)")
+    from .fidelity import accuracy_lines
+
+    for line in accuracy_lines(scene, s):
+        click.echo(f"  {line}")
     if view is not None:
         share = s["live_time_s"] / max(s["run_time_s"], 1e-9)
         click.echo(f"  live view: {view.redraws} redraws, {s['live_time_s']:.2f} s = {100 * share:.1f} % of the run time")
@@ -106,8 +133,25 @@ def validate(out_dir, quick, presets):
 @click.option("--render", is_flag=True, help="instead: time the free-surface extraction and the snapshot "
               "rendering of a synthetic water body of --render-n particles")
 @click.option("--render-n", default=100_000, type=int, show_default=True, help="particles for --render")
-def bench(sizes, steps, threads, assignments, out_file, render, render_n):
+@click.option("--scaling", is_flag=True, help="also run the sizes at 1 thread: speed-up and parallel efficiency")
+@click.option("--terms", is_flag=True, help="instead: time per particle-step of the dam break with terms switched "
+              "off and of the still tank (a scene pays only for what it enables)")
+@click.option("--solution", "solution", default=None, metavar="PRESETS",
+              help="instead: time to solution, full runs of the dam break and the reservoir landslide at each "
+              "fidelity preset (comma-separated, e.g. draft,standard)")
+def bench(sizes, steps, threads, assignments, out_file, render, render_n, scaling, terms, solution):
     """Dam-break throughput at several particle counts (compile time reported separately)."""
+    if terms or solution:
+        from .bench import term_costs, time_to_solution
+
+        if terms:
+            table = term_costs(steps=min(steps, 100))
+        else:
+            table = time_to_solution([p for p in solution.split(",") if p])
+        click.echo(table.to_string(index=False))
+        if out_file:
+            table.to_csv(out_file, index=False)
+        return
     if render:
         from .surface import bench_render
 
@@ -119,8 +163,13 @@ def bench(sizes, steps, threads, assignments, out_file, render, render_n):
     from .bench import run_benchmark
 
     try:
-        table = run_benchmark([int(s) for s in sizes.split(",") if s], steps=steps, threads=threads,
-                              overrides=list(assignments))
+        size_list = [int(s) for s in sizes.split(",") if s]
+        if scaling:
+            from .bench import thread_scaling
+
+            table = thread_scaling(size_list, steps=steps, overrides=list(assignments))
+        else:
+            table = run_benchmark(size_list, steps=steps, threads=threads, overrides=list(assignments))
     except SceneError as err:
         _fail(str(err))
     click.echo(table.to_string(index=False))
@@ -128,9 +177,28 @@ def bench(sizes, steps, threads, assignments, out_file, render, render_n):
         table.to_csv(out_file, index=False)
 
 
+def _scene_for_target(scene_file, overrides, scene, target, measure):
+    """The scene at the coarsest resolution level the convergence data says meets ``target``."""
+    from .fidelity import FidelityError, dx_for_level, level_for_target, scene_kind, scene_lengths
+
+    try:
+        choice = level_for_target(scene_kind(scene), target, measure)
+    except FidelityError as err:
+        raise SceneError(str(err)) from None
+    depth, thickness = scene_lengths(scene)
+    dx = dx_for_level(depth, thickness, choice["level"])
+    picked = load_scene(scene_file, [*overrides, f"resolution.dx_m={dx!r}"])
+    preset = f" (preset '{choice['preset']}')" if choice["preset"] else ""
+    click.echo(f"target error {100 * target:.3g} % in {', '.join(choice['measures'])}: the convergence study of "
+               f"{choice['study']} meets it at resolution level r = {choice['level']:g}{preset} with "
+               f"{100 * choice['error']:.2g} %; this scene runs at dx = {dx:.4g} m")
+    return picked
+
+
 def _register_commands() -> None:
     """The study commands live in their own modules (each a click command object)."""
     from .batch import batch_command, template_command
+    from .convergence import convergence_command
     from .report import report_command
     from .screening import screening_command
 
@@ -138,6 +206,7 @@ def _register_commands() -> None:
     main.add_command(batch_command)
     main.add_command(template_command)
     main.add_command(report_command)
+    main.add_command(convergence_command)
 
 
 _register_commands()

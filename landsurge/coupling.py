@@ -32,6 +32,14 @@ from .valley import build_valley_particles
 # coupled wedge let water 0.65 dx into the ground and 0.9 dx into its own faces at dx = 0.05 m
 VALLEY_CONTACT_DISTANCE_FACTOR = 0.85
 MODE_NAMES = {"computed-empirical": "empirical", "computed-coupled": "coupled"}
+# weakly-compressible SPH holds the density within about (v/c0)^2 of rho0 only while the flow is slower than
+# about c0/10 (Monaghan 1994; Gomez-Gesteira et al. 2010).  A slide scene's sound speed is raised, where the
+# scene's rule gives less, to 10 x the fastest flow expected: the slide's top speed, and twice its speed where it
+# first touches the water, for the water thrown ahead of an entering slide (tests/test_extremes.py: 1.5 x the
+# slide's speed in 0.2 m of water, where c0 = 10 x the slide's speed left a density error of 0.038 and 20 x
+# 0.015; 0.9 x ahead of a tapered front at 110 m/s)
+SLIDE_SPEED_MACH_FACTOR = 10.0
+IMPACT_FLOW_SPEED_FACTOR = 2.0
 
 
 class LoadsTable:
@@ -54,7 +62,7 @@ class LoadsTable:
 
 
 def make_path(scene: Scene) -> GroundPath:
-    return GroundPath(scene.valley.profile_m, scene.valley.corner_radius_m)
+    return GroundPath(scene.valley.model_profile_m, scene.valley.corner_radius_m)
 
 
 def make_body(scene: Scene, path: GroundPath) -> SlideBody:
@@ -82,15 +90,80 @@ def make_dynamics(scene: Scene, body: SlideBody, path: GroundPath, loads_step_m:
     return dyn, loads
 
 
+def expected_slide_speed(scene: Scene, body: SlideBody, path: GroundPath, samples: int = 400) -> dict:
+    """Upper bounds of the slide's speed: ``top`` anywhere and ``impact`` where it first touches the still water,
+    and how they were found.
+
+    Computed modes: Koerner's energy line (landsurge.screening.energy_line_speed, v^2 = v0^2 + 2 g (dz - mu dx))
+    of the slide's centroid from its start along the whole path until friction would stop it, without
+    buoyancy, drag or the water's force (which only slow it), and at least its initial speed; a slide that
+    starts in the water enters at its initial speed.  Prescribed motion: the largest
+    speed between the file's samples, for both."""
+    from .screening import energy_line_speed
+
+    sl = scene.slide
+    if sl.mode == "prescribed":
+        motion = PrescribedMotion.from_file(sl.prescribed.file, sl.prescribed.time_column, sl.prescribed.position_column)
+        t, s = np.asarray(motion.times_s), np.asarray(motion.positions_m)
+        top = float(np.max(np.abs(np.diff(s) / np.diff(t))))
+        return {"top": top, "impact": top, "basis": "the largest speed between the prescribed samples"}
+    level = scene.valley.water_level_m
+    v0 = float(sl.initial_speed_mps)
+    s0 = float(sl.start_s_m)
+    s_end = max(path.length_m - body.length_m, s0)
+    x0, z0 = body.centroid(s0)
+    wet = float(np.min(body.outline(s0, 8)[1])) <= level
+    top, impact, run, x_prev = v0, (v0 if wet else None), 0.0, x0
+    for s in np.linspace(s0, s_end, samples + 1)[1:]:
+        x, z = body.centroid(float(s))
+        run += abs(x - x_prev)
+        x_prev = x
+        v = energy_line_speed(z0 - z, run, sl.mu, v0, scene.gravity_mps2)
+        if v <= 0.0:
+            break
+        top = max(top, v)
+        if impact is None and float(np.min(body.outline(float(s), 8)[1])) <= level:
+            impact = v
+    return {"top": top, "impact": impact or 0.0,
+            "basis": "the energy line of the slide's centroid along the profile (Koerner: v^2 = v0^2 + 2 g (dz - mu dx), "
+                     "no water resistance)"}
+
+
+def valley_sound_speed(scene: Scene, body: SlideBody | None, path: GroundPath) -> dict:
+    """The sound speed of a valley scene: the scene's rule (solver.eos), raised where it gives less to
+    SLIDE_SPEED_MACH_FACTOR x the fastest flow expected, max(top speed, IMPACT_FLOW_SPEED_FACTOR x impact speed)
+    of the slide (:func:`expected_slide_speed`)."""
+    rule = scene.sound_speed_mps()
+    out = {"c0_mps": rule, "c0_rule_mps": rule, "c0_raised_for_slide_speed": False,
+           "expected_max_slide_speed_mps": None, "expected_slide_impact_speed_mps": None,
+           "expected_max_flow_speed_mps": None, "c0_basis": "the scene's sound-speed rule (solver.eos)"}
+    if body is None:
+        return out
+    speed = expected_slide_speed(scene, body, path)
+    flow = max(speed["top"], IMPACT_FLOW_SPEED_FACTOR * speed["impact"])
+    out.update(expected_max_slide_speed_mps=speed["top"], expected_slide_impact_speed_mps=speed["impact"],
+               expected_max_flow_speed_mps=flow)
+    if SLIDE_SPEED_MACH_FACTOR * flow > rule:
+        out.update(c0_mps=SLIDE_SPEED_MACH_FACTOR * flow, c0_raised_for_slide_speed=True,
+                   c0_basis=f"raised from the rule's {rule:.4g} m/s to {SLIDE_SPEED_MACH_FACTOR:g} x the fastest flow "
+                            f"expected, {flow:.4g} m/s = max(the slide's top speed {speed['top']:.4g} m/s, "
+                            f"{IMPACT_FLOW_SPEED_FACTOR:g} x its speed entering the water {speed['impact']:.4g} m/s), from "
+                            f"{speed['basis']}: weakly-compressible SPH needs c0 >= {SLIDE_SPEED_MACH_FACTOR:g} x the "
+                            f"fastest flow")
+    return out
+
+
 class CoupledLandslide:
     """Water solver + slide body + its dynamics for a valley scene, advanced together step by step."""
 
     def __init__(self, scene: Scene):
         self.scene = scene
         self.dx = scene.resolution.dx_m
-        self.c0 = scene.sound_speed_mps()
         self.path = make_path(scene)
         self.body = make_body(scene, self.path) if scene.slide is not None else None
+        self.sound_speed = valley_sound_speed(scene, self.body, self.path)
+        self.c0 = self.sound_speed["c0_mps"]
+        self.work_on_water_J = 0.0  # work of the slide on the water: sum over steps of -Q_along ds (J/m)
         self.particles, self.slide_xi, self.slide_eta = build_valley_particles(scene, self.dx, self.c0, self.path,
                                                                                self.body)
         p = self.particles
@@ -103,6 +176,13 @@ class CoupledLandslide:
         self.params, self.options, self.h = build_scheme(
             solver_config, dx=self.dx, spacing=p.spacing, rho0=scene.water.density_kgm3, c0=self.c0,
             gravity=scene.gravity_mps2, water_depth=scene.water_depth_m, domain=p.domain)
+        end = scene.valley.absorbing_end
+        if end is not None:
+            rate = end.damping_rate_per_s or 10.0 * math.sqrt(scene.gravity_mps2 * scene.water_depth_m) / \
+                end.damping_length_m
+            self.params[L.P_DAMP_X0] = end.x_m - end.damping_length_m
+            self.params[L.P_DAMP_X1] = end.x_m
+            self.params[L.P_DAMP_RATE] = rate
         self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options)
         self.dynamics = None
         self.loads = None
@@ -175,6 +255,7 @@ class CoupledLandslide:
         self.last_fluid_force = (q_along, q_normal, fx, fz)
         if not self.stopped_at_profile_end:
             d.step(dt, q_along, q_normal)
+            self.work_on_water_J -= q_along * (min(d.position_m, self.max_path_s) - s_start)
             if d.position_m >= self.max_path_s:
                 # the profile ends: the slide is held at its end (reported in the summary)
                 self.stopped_at_profile_end = True

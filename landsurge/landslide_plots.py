@@ -41,7 +41,7 @@ def _series_plot(t, ys, labels, ylabel, title, path):
 def _ground(scene: Scene):
     from .landslide.path import GroundPath
 
-    path = GroundPath(scene.valley.profile_m, scene.valley.corner_radius_m)
+    path = GroundPath(scene.valley.model_profile_m, scene.valley.corner_radius_m)
     _, x, z, _, _ = path.sample(max(path.length_m / 2000.0, 1e-3))
     return path, x, z
 

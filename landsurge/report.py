@@ -449,6 +449,10 @@ def _warnings(case):
         if when is not None and t_run and when >= (1.0 - PEAK_AT_END_FRACTION) * t_run:
             out.append(f"The {what} occurs at t = {fmt(when, 's')}, in the last {_pct(PEAK_AT_END_FRACTION, 1)} "
                        f"of the run (t_end = {fmt(t_run, 's')}): it may not have peaked; run longer")
+    if case.valley and case.scene.valley.absorbing_end is not None:
+        e = case.scene.valley.absorbing_end
+        out.append(f"The valley is modelled only up to x = {fmt(e.x_m, 'm')} (absorbing end, damping from "
+                   f"x = {fmt(e.x_m - e.damping_length_m, 'm')}): the far bank and its run-up are not modelled")
     if case.valley and case.scene.slide is not None:
         if case.screening is None:
             out.append("Empirical screening not available (no screening.json in the result folder)")
@@ -498,7 +502,13 @@ def _title_page(case):
             rows = _tank_key_rows(case)
             y = _table(fig, 0.05, y - 0.03, [0.35, 0.2, 0.35], ["Quantity", "value", "note"], rows,
                        fontsize=9.5, aligns=["left", "right", "left"])
-        y = _paragraphs(fig, 0.05, y - 0.025, [_resolution_line(case)], fontsize=10, width=0.9)
+        from .fidelity import accuracy_lines
+
+        screening_only = case.scene.resolution.fidelity == "screening"
+        if not screening_only:
+            y = _paragraphs(fig, 0.05, y - 0.025, [_resolution_line(case)], fontsize=10, width=0.9)
+        y = _paragraphs(fig, 0.05, y - 0.01, accuracy_lines(case.scene, s), fontsize=8.5, width=0.9,
+                        color="#333333")
         warnings = _warnings(case)
         fig.text(0.05, y - 0.015, "Warnings" if warnings else "Warnings: none", fontsize=12, weight="bold",
                  va="top", color="#b00020" if warnings else "#1a7f37")
@@ -535,6 +545,11 @@ def _input_rows(case):
         rows += [["Valley profile (x, z)", ", ".join(f"({fmt(x)}, {fmt(z)})" for x, z in v.profile_m) + " m"],
                  ["Water level / depth H", f"{fmt(v.water_level_m, 'm')} / {fmt(sc.water_depth_m, 'm')}"],
                  ["Corner radius of the profile", fmt(v.corner_radius_m, "m")]]
+        if v.absorbing_end is not None:
+            e = v.absorbing_end
+            rows.append(["Absorbing end (the far part is not modelled)",
+                         f"end wall at x = {fmt(e.x_m, 'm')}, damping zone from x = {fmt(e.x_m - e.damping_length_m, 'm')}"
+                         f"; no run-up on the far bank"])
     if sc.tank is not None:
         rows += [["Tank length × height", f"{fmt(sc.tank.length_m, 'm')} × {fmt(sc.tank.height_m, 'm')}"
                   + (", open top" if sc.tank.open_top else ", closed")]]

@@ -19,6 +19,8 @@ def run_scene(scene: Scene, out_dir=None, *, progress=None, snapshots=True, plot
     out_dir = Path(out_dir) if out_dir is not None else default_out_dir(scene)
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / "scene.json", json.dumps(scene.model_dump(mode="json"), indent=2))
+    if scene.resolution.fidelity == "screening":
+        return run_screening_only(scene, out_dir, report=plots)
     if scene.valley is not None:
         from .valley_simulation import ValleySimulation
 
@@ -26,6 +28,7 @@ def run_scene(scene: Scene, out_dir=None, *, progress=None, snapshots=True, plot
             write_screening(scene, out_dir)
 
         result = ValleySimulation(scene).run(out_dir, progress=progress, snapshots=snapshots, live=live)
+        annotate_resolution(scene, out_dir, result.summary)
         if plots:
             from .landslide_plots import plot_valley_results
 
@@ -33,6 +36,7 @@ def run_scene(scene: Scene, out_dir=None, *, progress=None, snapshots=True, plot
             _report(out_dir)
         return result
     result = Simulation(scene).run(out_dir, progress=progress, snapshots=snapshots, live=live)
+    annotate_resolution(scene, out_dir, result.summary)
     if plots:
         from .probe_plots import plot_probes
 
@@ -70,3 +74,53 @@ def write_screening(scene: Scene, out_dir) -> dict:
         result = {"error": f"{type(err).__name__}: {err}"}
     atomic_write_text(Path(out_dir) / "screening.json", json.dumps(to_json_safe(result), indent=2))
     return result
+
+
+def annotate_resolution(scene: Scene, out_dir, summary: dict) -> dict:
+    """Add the run's resolution level, preset and expected errors (landsurge.fidelity) to summary.json."""
+    from .fidelity import expected_errors, level_of, preset_for_level, scene_kind, scene_lengths
+    from .output.files import write_summary_json
+
+    import numba
+
+    depth, thickness = scene_lengths(scene)
+    dx = scene.resolution.dx_m
+    level = level_of(depth, thickness, dx)
+    summary["threads"] = numba.get_num_threads()
+    summary["fidelity"] = scene.resolution.fidelity or preset_for_level(level)
+    summary["resolution_level"] = level
+    summary["water_depth_over_dx"] = depth / dx
+    summary["slide_thickness_over_dx"] = None if thickness is None else thickness / dx
+    summary["expected_errors"] = {e["key"]: {"error": e["error"], "qualifier": e["qualifier"],
+                                             "against": e["reference_kind"], "study": e["study"]}
+                                  for e in expected_errors(scene_kind(scene), level,
+                                                           scene.slide.mode if scene.slide is not None else None)}
+    write_summary_json(Path(out_dir) / "summary.json", summary)
+    return summary
+
+
+def run_screening_only(scene: Scene, out_dir, *, report=True) -> RunResult:
+    """Fidelity 'screening': the empirical impulse-wave equations only (seconds, no SPH).  summary.json holds
+    the screening values under screen_* keys; the SPH result keys are absent, so no screening number can pass
+    for an SPH one."""
+    import time
+
+    from .output.files import write_summary_json
+
+    start = time.perf_counter()
+    screen = write_screening(scene, out_dir)
+    elapsed = time.perf_counter() - start
+    summary = {"status": "ok" if "error" not in screen else f"screening failed: {screen['error']}",
+               "fidelity": "screening", "method": "empirical screening (Heller, Hager & Minor 2009; Evers et al. "
+               "2019); no SPH run", "n_fluid_particles": 0, "n_wall_particles": 0, "n_steps": 0,
+               "simulated_time_s": 0.0, "run_time_s": elapsed, "compile_time_s": 0.0,
+               "inside_validity": screen.get("inside_validity")}
+    for key, name in (("impact_speed_mps", "screen_impact_speed_mps"), ("amplitude_max_m", "screen_amplitude_max_m"),
+                      ("wave_height_max_m", "screen_wave_height_max_m"), ("x_of_max_m", "screen_x_of_max_m"),
+                      ("runup_m", "screen_runup_m"), ("P", "screen_impulse_product_P")):
+        if key in screen:
+            summary[name] = screen[key]
+    write_summary_json(Path(out_dir) / "summary.json", summary)
+    if report:
+        _report(out_dir)
+    return RunResult(Path(out_dir), summary)

@@ -135,12 +135,42 @@ class WaterConfig(Strict):
     blocks: list[WaterBlock] = Field([], description="water columns of a tank scene (a valley fills to its level)")
 
 
+class AbsorbingEndConfig(Strict):
+    """The valley is modelled only up to x_m: a vertical wall there, and before it a damping zone that absorbs
+    the waves (so the far part of the valley, beyond the last gauge, costs nothing)."""
+
+    x_m: float = Field(description="x where the modelled valley ends (a vertical wall)")
+    damping_length_m: float = Field(gt=0.0, le=1.0e5, description="length of the damping zone before the end; "
+                                    "at least one wavelength absorbs well")
+    damping_rate_per_s: Optional[float] = Field(None, gt=0.0, le=1.0e4, description="largest velocity relaxation "
+                                                "rate at the end wall (default 10 sqrt(g H) / damping_length_m)")
+
+
 class ValleyConfig(Strict):
     """A valley or reservoir cross-section: ground polyline from the slide's bank to the far bank."""
 
     profile_m: list[tuple[float, float]] = Field(min_length=2, description="(x, z) ground points, x not decreasing")
     water_level_m: float = Field(description="still-water level z; fills the valley below it between the banks")
     corner_radius_m: float = Field(0.0, ge=0.0, le=1.0e4, description="fillet radius at the profile's kinks")
+    absorbing_end: Optional[AbsorbingEndConfig] = Field(None, description="model the valley only up to x_m, "
+                                                        "with a damping zone (the far bank is then not modelled)")
+
+    @property
+    def model_profile_m(self) -> list[tuple[float, float]]:
+        """The profile the SPH model is built on: cut at the absorbing end, where a vertical wall rises to the
+        profile's highest point; the whole profile without one."""
+        end = self.absorbing_end
+        if end is None:
+            return [tuple(p) for p in self.profile_m]
+        xs = [float(p[0]) for p in self.profile_m]
+        zs = [float(p[1]) for p in self.profile_m]
+        out = [(x, z) for x, z in zip(xs, zs) if x < end.x_m]
+        import numpy as _np
+
+        z_end = float(_np.interp(end.x_m, xs, zs))
+        out.append((float(end.x_m), z_end))
+        out.append((float(end.x_m), max(max(zs), z_end + 1e-9)))
+        return out
 
 
 class PrescribedConfig(Strict):
@@ -193,7 +223,18 @@ class GaugeConfig(Strict):
 
 
 class ResolutionConfig(Strict):
-    dx_m: float = Field(gt=0.0, le=100.0)
+    dx_m: Optional[float] = Field(None, gt=0.0, le=100.0, description="particle spacing (or give fidelity)")
+    fidelity: Optional[Literal["screening", "draft", "standard", "fine"]] = Field(
+        None, description="a named resolution instead of dx_m: dx = min(H/40, T/10) / r with r = 0.5 (draft), "
+        "1 (standard), 2 (fine); screening: the empirical equations only, no SPH (see landsurge.fidelity)")
+
+    @model_validator(mode="after")
+    def _one_of(self):
+        # a resolved scene (scene.json) has both: the fidelity and the spacing it gave; scene files give one,
+        # which scene_from_dict checks before validation
+        if self.dx_m is None and self.fidelity is None:
+            raise ValueError("give dx_m (a spacing in metres) or fidelity (screening, draft, standard, fine)")
+        return self
 
 
 class TimeConfig(Strict):
@@ -354,6 +395,10 @@ def scene_from_dict(data: dict, source: str = "<scene>", overrides: Optional[lis
     for text in overrides or []:
         parts, value = parse_assignment(text)
         apply_assignment(data, parts, value)
+        # a spacing and a fidelity replace each other: the later assignment wins
+        other = {("resolution", "dx_m"): "fidelity", ("resolution", "fidelity"): "dx_m"}.get(tuple(parts))
+        if other is not None and value is not None and isinstance(data.get("resolution"), dict):
+            data["resolution"].pop(other, None)
     preset_name = data.get("preset", "default")
     if preset_name not in ("default", "seed"):
         raise SceneError(f"{source}: field preset: {preset_name!r} is not one of: default, seed")
@@ -361,15 +406,36 @@ def scene_from_dict(data: dict, source: str = "<scene>", overrides: Optional[lis
     if not isinstance(solver, dict):
         raise SceneError(f"{source}: field solver: must be a mapping")
     data["solver"] = deep_merge(load_preset(preset_name), solver)
+    res = data.get("resolution")
+    if isinstance(res, dict) and res.get("dx_m") is not None and res.get("fidelity") is not None:
+        raise SceneError(f"{source}: field resolution: give dx_m (a spacing in metres) or fidelity (screening, "
+                         f"draft, standard, fine), not both (got dx_m = {res['dx_m']!r} and fidelity = "
+                         f"{res['fidelity']!r})")
     try:
         scene = Scene.model_validate(data)
     except ValidationError as err:
         raise SceneError(format_validation_error(source, err)) from None
+    if scene.resolution.fidelity is not None:
+        scene = resolve_fidelity(scene, source)
     if scene.valley is not None:
         check_valley(scene, source)
     else:
         check_geometry(scene, source)
     return scene
+
+
+def resolve_fidelity(scene: Scene, source: str) -> Scene:
+    """A named fidelity becomes a spacing: dx = min(H/40, T/10) / r (``landsurge.fidelity``); screening keeps
+    the draft spacing for the geometry checks (it runs no SPH)."""
+    from .fidelity import PRESET_LEVELS, dx_for_level, scene_lengths
+
+    name = scene.resolution.fidelity
+    if name == "screening" and scene.slide is None:
+        raise SceneError(f"{source}: field resolution.fidelity: 'screening' needs a slide scene (the empirical "
+                         f"impulse-wave equations); allowed for this scene: draft, standard, fine")
+    depth, thickness = scene_lengths(scene)
+    dx = dx_for_level(depth, thickness, PRESET_LEVELS.get(name, PRESET_LEVELS["draft"]))
+    return scene.model_copy(update={"resolution": ResolutionConfig.model_construct(dx_m=float(dx), fidelity=name)})
 
 
 def load_scene(path, overrides: Optional[list[str]] = None) -> Scene:
@@ -389,6 +455,8 @@ def load_scene(path, overrides: Optional[list[str]] = None) -> Scene:
 
 def check_geometry(scene: Scene, source: str) -> None:
     """Water inside the tank, probes inside, and a spacing fine enough for every water block."""
+    from .limits import check_memory
+
     tank = scene.tank
     dx = scene.resolution.dx_m
     for k, block in enumerate(scene.water.blocks):
@@ -421,6 +489,7 @@ def check_geometry(scene: Scene, source: str) -> None:
         if exp.probe not in names:
             raise SceneError(f"{source}: field experiments.{k}.probe: no probe named {exp.probe!r} "
                              f"(probes: {', '.join(sorted(names)) or 'none'})")
+    check_memory(scene, source)
 
 
 # over a concave bend of radius R a soil layer at height eta moves out to eta' = 2 eta / (1 + sqrt(1 - 2 eta/R))
@@ -431,7 +500,10 @@ SOIL_RADIUS_OVER_THICKNESS = 4.0
 
 def check_valley(scene: Scene, source: str) -> None:
     """Profile usable as a path, water held between its banks, slide on the profile and resolvable."""
+    import numpy as np
+
     from .landslide.path import GroundPath, PathError
+    from .limits import check_memory
 
     valley = scene.valley
     dx = scene.resolution.dx_m
@@ -446,6 +518,20 @@ def check_valley(scene: Scene, source: str) -> None:
                          f"({min(zs):g} m) and below both ends of the profile ({zs[0]:g} m, {zs[-1]:g} m), so that "
                          f"the banks hold the water (allowed {min(zs):g} < water_level_m < {min(zs[0], zs[-1]):g})")
     depth = level - min(zs)
+    end = valley.absorbing_end
+    if end is not None:
+        xs_all = [x for x, _ in valley.profile_m]
+        if not (xs_all[0] < end.x_m - end.damping_length_m and end.x_m < xs_all[-1]):
+            raise SceneError(f"{source}: field valley.absorbing_end: the damping zone [{end.x_m - end.damping_length_m:g}, "
+                             f"{end.x_m:g}] m must lie inside the profile (allowed {xs_all[0]:g} < x_m - "
+                             f"damping_length_m and x_m < {xs_all[-1]:g})")
+        if end.damping_length_m < 10.0 * dx:
+            raise SceneError(f"{source}: field valley.absorbing_end.damping_length_m: {end.damping_length_m:g} m is "
+                             f"under 10 particle spacings; allowed >= {10.0 * dx:g} m (a shorter zone reflects)")
+        for k, gauge in enumerate(scene.gauges):
+            if gauge.x_m > end.x_m - end.damping_length_m:
+                raise SceneError(f"{source}: field gauges.{k}.x_m: {gauge.x_m:g} m lies in or beyond the damping zone "
+                                 f"of valley.absorbing_end (allowed x_m <= {end.x_m - end.damping_length_m:g})")
     if depth < 4.0 * dx:
         raise SceneError(f"{source}: field resolution.dx_m: {dx} m is too coarse for {depth:g} m of water; "
                          f"allowed dx_m <= {depth / 4.0:g} m (at least 4 particles in the depth)")
@@ -462,27 +548,40 @@ def check_valley(scene: Scene, source: str) -> None:
                          f"time.t_end_s = {scene.time.t_end_s} s (allowed 0 < output_interval_s <= t_end_s)")
     slide = scene.slide
     if slide is None:
+        check_memory(scene, source, path)
         return
     shape = slide_shape(slide)
     if shape.area_m2 <= 0.0 or abs(float(min(shape.eta))) > 1e-9:
         raise SceneError(f"{source}: field slide.vertices_m: the polygon needs a positive area and its base on eta = 0 "
                          f"(lowest eta {min(shape.eta):g})")
+    if valley.absorbing_end is not None:
+        front_x = float(path.point(slide.start_s_m + shape.length_m)[0])
+        x_damp = valley.absorbing_end.x_m - valley.absorbing_end.damping_length_m
+        if front_x >= x_damp:
+            raise SceneError(f"{source}: field valley.absorbing_end.x_m: the slide starts at x = {front_x:g} m, in or "
+                             f"beyond the damping zone (from x = {x_damp:g} m); move the end further out")
     if slide.start_s_m + shape.length_m > path.length_m:
         raise SceneError(f"{source}: field slide.start_s_m: {slide.start_s_m} m puts the slide's front beyond the "
                          f"end of the profile (allowed 0 <= start_s_m <= {path.length_m - shape.length_m:g} m)")
     if shape.thickness_m < 2.0 * dx:
         raise SceneError(f"{source}: field resolution.dx_m: {dx} m is too coarse for a slide {shape.thickness_m:g} m "
                          f"thick; allowed dx_m <= {shape.thickness_m / 2.0:g} m (at least 2 particles across)")
-    if slide.kind == "soil" and path.min_radius_m < SOIL_RADIUS_OVER_THICKNESS * shape.thickness_m:
+    # a kink without a fillet (corner_radius_m 0) is a bend of radius 0: the path's pieces meet at an angle
+    ends = path.piece_phi0 + path.piece_curvature * path.piece_length
+    kinked = bool(np.any(np.abs(np.remainder(path.piece_phi0[1:] - ends[:-1] + math.pi, 2.0 * math.pi) - math.pi)
+                         > 1e-9))
+    tightest = 0.0 if kinked else path.min_radius_m
+    if slide.kind == "soil" and tightest < SOIL_RADIUS_OVER_THICKNESS * shape.thickness_m:
         raise SceneError(f"{source}: field valley.corner_radius_m: a soil slide {shape.thickness_m:g} m thick needs "
                          f"bends of radius >= {SOIL_RADIUS_OVER_THICKNESS * shape.thickness_m:g} m "
                          f"({SOIL_RADIUS_OVER_THICKNESS:g} thicknesses) to follow the ground without folding; "
-                         f"the tightest bend is {path.min_radius_m:g} m (raise corner_radius_m, or lengthen the "
-                         f"profile's segments)")
+                         f"the tightest bend is {tightest:g} m{' (a kink without a fillet)' if kinked else ''} "
+                         f"(raise corner_radius_m, or lengthen the profile's segments)")
     if slide.mode == "prescribed":
         p = Path(slide.prescribed.file)
         if not p.is_file():
             raise SceneError(f"{source}: field slide.prescribed.file: {p} not found")
+    check_memory(scene, source, path)
 
 
 def slide_shape(slide: SlideConfig):

@@ -191,13 +191,14 @@ def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | No
     # every fluid particle's neighbourhood on the lattice, so sum_j V_j grad W = 0 and still water stays still;
     # wall layers bent to the slope (off the fluid lattice) made the irregular fluid-wall spacing push a
     # 0.4 m/s wall jet up a 35 degree bank in 1 m of still water (the p_i sum_j m_j/rho_j^2 grad W error).
-    xs = np.array([p[0] for p in scene.valley.profile_m])
-    zmin = float(min(p[1] for p in scene.valley.profile_m))
+    profile = scene.valley.model_profile_m
+    xs = np.array([p[0] for p in profile])
+    zmin = float(min(p[1] for p in profile))
     depth_walls = distances[-1] + 0.5 * s
     rows = math.ceil((level - (zmin - depth_walls)) / dx - 1e-9)
     cols = math.ceil(depth_walls / dx + 1e-9)
     lx, lz = lattice_block(xs.min() - cols * dx, xs.max() + cols * dx, level - rows * dx, level, dx, lattice)
-    zmax = float(max(p[1] for p in scene.valley.profile_m))
+    zmax = float(max(p[1] for p in profile))
     ux, uz = lattice_block(xs.min() - cols * dx, xs.max() + cols * dx, level, zmax + dx, dx, lattice)
     ax, az = np.concatenate([lx, ux]), np.concatenate([lz, uz])
     dist = ground_signed_distance(path, ax, az, s)
@@ -236,7 +237,7 @@ def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | No
     mass = np.full(x.size, rho0 * volume)
     bodies = np.concatenate([np.zeros(n_f + n_w, dtype=np.int64), np.ones(n_s, dtype=np.int64)])
     margin = depth_walls + 4.0 * h
-    zs = np.array([p[1] for p in scene.valley.profile_m])
+    zs = np.array([p[1] for p in profile])
     top = max(zs.max(), level) + 0.5 * (zs.max() - zmin) + 4.0 * h
     domain = Domain(xs.min() - margin, zmin - margin, xs.max() + margin, top)
     return (ParticleSet(x=x, y=y, kind=kind, mass=mass, rho=rho, body=bodies, spacing=s, volume=volume,

@@ -63,8 +63,8 @@ class ValleySimulation(Simulation):
         self.n_wall = self.particles.n_wall
         self.level = scene.valley.water_level_m
         sp = self.particles.spacing
-        xs = np.array([p[0] for p in scene.valley.profile_m])
-        zs = np.array([p[1] for p in scene.valley.profile_m])
+        xs = np.array([p[0] for p in scene.valley.model_profile_m])
+        zs = np.array([p[1] for p in scene.valley.model_profile_m])
         self.x0 = float(xs.min())
         self.nbins = max(int(math.ceil((xs.max() - xs.min()) / sp)), 1)
         self.bin_x = self.x0 + (np.arange(self.nbins) + 0.5) * sp
@@ -170,6 +170,7 @@ class ValleySimulation(Simulation):
             row[key.replace("_N", "_N_per_m")] = rec.get(key, 0.0)
         row["sph_force_x_N_per_m"], row["sph_force_z_N_per_m"] = q[2], q[3]
         row["sph_force_along_N_per_m"] = q[0]
+        row["work_on_water_J_per_m"] = m.work_on_water_J
         return row
 
     # ------------------------------------------------------------------ running
@@ -240,7 +241,14 @@ class ValleySimulation(Simulation):
                 if s.time_s >= t_end - 1e-12 or s.status_code != L.STATUS_RUNNING:
                     break
                 start = time.perf_counter()
-                dt = m.step()
+                if has_slide:
+                    dt = m.step()
+                else:
+                    # no slide, no slide work: the compiled loop runs to the next output in one call (the same
+                    # steps as one at a time), and the ground check runs at each output
+                    t_next = min(next_out, next_frame if frames is not None else math.inf, next_vtk,
+                                 snap_times[snap_k] if snap_k < len(snap_times) else math.inf, t_end)
+                    dt = s.dt_s if s.advance(t_next - 1e-12) > 0 else 0.0
                 run_time += time.perf_counter() - start
                 if dt <= 0.0:
                     break
@@ -271,6 +279,7 @@ class ValleySimulation(Simulation):
         summary["fluid_particles_below_ground"] = track["below"]
         summary["first_time_fluid_below_ground_s"] = track["first_below"]
         summary["n_slide_particles"] = int(getattr(m, "n_slide", 0))
+        summary.update(m.sound_speed)  # c0 and why (raised for a fast slide: coupling.valley_sound_speed)
         if live is not None:
             summary["live_time_s"] = live.render_time_s
         if has_slide:
@@ -352,6 +361,9 @@ class ValleySimulation(Simulation):
         # is the swash of a breaking or running-up wave (run-up, reported separately), not its amplitude.
         min_depth = WAVE_MIN_DEPTH_FRACTION * self.scene.water_depth_m
         valid = np.isfinite(envelope) & (self.level - self.ground_z(self.bin_x) >= min_depth)
+        end = self.scene.valley.absorbing_end
+        if end is not None:  # the damping zone is not open water
+            valid &= self.bin_x < end.x_m - end.damping_length_m
         out = {"max_wave_amplitude_m": None, "time_of_max_wave_amplitude_s": None, "x_of_max_wave_amplitude_m": None,
                "wave_amplitude_min_depth_m": min_depth}
         if valid.any():
@@ -369,6 +381,14 @@ class ValleySimulation(Simulation):
         runup = np.asarray(columns["runup_m"], dtype=float)
         ok = np.isfinite(runup)
         out["max_runup_m"] = float(runup[ok].max()) if ok.any() else None
+        if end is not None:
+            # the far bank lies beyond the absorbing end: it is not modelled, so there is no run-up to report
+            runup[:] = np.nan
+            ok[:] = False
+            out["max_runup_m"] = None
+            out["far_bank_modelled"] = False
+            out["absorbing_end_x_m"] = end.x_m
+            out["damping_zone_start_x_m"] = end.x_m - end.damping_length_m
         out["time_of_max_runup_s"] = float(np.asarray(columns["time_s"])[ok][np.argmax(runup[ok])]) if ok.any() else None
         return out
 
@@ -391,6 +411,7 @@ class ValleySimulation(Simulation):
             "slide_area_final_m2": m.body.area_at(d.position_m),
             "slide_energy_budget_error": d.energy_budget_error(),
             "slide_stopped_at_profile_end": m.stopped_at_profile_end,
+            "slide_work_on_water_J_per_m": m.work_on_water_J,
         }
 
 

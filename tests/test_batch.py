@@ -22,8 +22,8 @@ from landsurge.table import TableError, read_case_table
 BASE = STUDIES / "reservoir_landslide.yaml"
 TINY = {"dx_m": "4.0", "t_end_s": "1.0", "output.snapshot_times_s": "[]"}
 TINY_OVERRIDES = ["resolution.dx_m=4.0", "time.t_end_s=1.0", "output.snapshot_times_s=[]"]
-# summary numbers that depend on the machine's load, not on the inputs
-TIMING_KEYS = {"run_time_s", "compile_time_s", "particle_steps_per_s", "wall_time_s"}
+# summary numbers that depend on the machine (its load, the threads a run got), not on the inputs
+TIMING_KEYS = {"run_time_s", "compile_time_s", "particle_steps_per_s", "wall_time_s", "threads"}
 
 
 def write_csv(path, header, rows):

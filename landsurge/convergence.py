@@ -1,0 +1,443 @@
+"""``landsurge convergence``: the speed-accuracy trade of a scene, measured.
+
+The scene runs at ``levels`` particle spacings, each half the one before (dx_k = dx_coarse / 2^k).  For each
+level the table gives particles, steps, run time and each result's value and error.  The error is taken
+against the experiment where there is one (the Zhou dam break: Buchner's P1 and the paper's front at
+0.5 s; Martin & Moyce's Table 2), otherwise against the Richardson extrapolation of the three finest levels
+where the results converge monotonically with a plausible order (0.5-4), otherwise against the finest level.  The observed order of each
+result is p = ln(|f_(k-1) - f_(k-2)| / |f_k - f_(k-1)|) / ln 2 for each consecutive triple (Roache 1998,
+"Verification and Validation in Computational Science and Engineering", eqs. 5.4.1 and 5.4.3; Richardson
+1911): f_exact ~ f_k + (f_k - f_(k-1)) / (2^p - 1).
+
+Each level is a complete run folder ``DIR/dx_<dx>/``; a level whose folder holds a finished run of the same
+resolved scene is reused (``--force`` reruns it), so an interrupted study resumes where it stopped.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional
+
+import click
+import numpy as np
+import pandas as pd
+
+from .output.files import atomic_write_text, read_timeseries, to_json_safe
+from .scene import Scene, SceneError, load_scene
+
+
+@dataclass(frozen=True)
+class ConvergenceMeasure:
+    key: str
+    label: str
+    unit: str
+    value: Callable[[Path, dict], float]          # (run folder, summary) -> value
+    experiment: Optional[Callable[[], float]] = None  # the experiment's value, if there is one
+    experiment_label: str = ""
+
+
+def _summary_value(key):
+    def get(_run_dir, summary):
+        v = summary.get(key)
+        return math.nan if v is None else float(v)
+    return get
+
+
+def _zhou_measures() -> list[ConvergenceMeasure]:
+    from .validate import front_at, p1_onset, p1_plateau
+
+    def plateau_exp():
+        from .validation_data import experiment_series
+        from .validate import window_mean
+
+        te, pe = experiment_series("buchner_2002_pressure_P1.csv", "t_sqrt_g_over_H", "p_over_rho_g_H")
+        return window_mean(te, pe, 3.3, 5.2)
+
+    return [
+        ConvergenceMeasure("p1_onset", "P1 onset t sqrt(g/H)", "-",
+                           lambda d, s: p1_onset(read_timeseries(d)), lambda: 2.475, "Buchner (2002), 2.45-2.5"),
+        ConvergenceMeasure("p1_plateau", "P1 mean over t sqrt(g/H) 3.3-5.2", "rho g H",
+                           lambda d, s: p1_plateau(read_timeseries(d))[0], plateau_exp, "Buchner (2002)"),
+        ConvergenceMeasure("front_0p5s_m", "front at t = 0.5 s", "m",
+                           lambda d, s: front_at(read_timeseries(d), 0.5), lambda: 2.70, "Zhou et al. (1999) / the paper"),
+    ]
+
+
+def _martin_moyce_measures() -> list[ConvergenceMeasure]:
+    from .validate import martin_moyce_deviation
+
+    # the experiment is the reference: its "value" is the deviation itself and the error is that deviation
+    return [ConvergenceMeasure("front_deviation", "front mean relative deviation from Table 2, T 0.8-3.0", "-",
+                               lambda d, s: martin_moyce_deviation(read_timeseries(d)), lambda: 0.0,
+                               "Martin & Moyce (1952) Table 2")]
+
+
+VALLEY_MEASURES = [
+    ConvergenceMeasure("max_wave_amplitude_m", "max wave amplitude", "m", _summary_value("max_wave_amplitude_m")),
+    ConvergenceMeasure("max_runup_m", "max run-up", "m", _summary_value("max_runup_m")),
+    ConvergenceMeasure("max_slide_speed_mps", "max slide speed", "m/s", _summary_value("max_slide_speed_mps")),
+]
+
+
+def measures_for_scene(scene: Scene) -> list[ConvergenceMeasure]:
+    if scene.valley is not None:
+        return VALLEY_MEASURES if scene.slide is not None else VALLEY_MEASURES[:2]
+    names = {p.name for p in scene.probes}
+    datasets = {e.dataset for e in scene.experiments}
+    if {"P1", "front"} <= names and any("buchner" in d for d in datasets):
+        return _zhou_measures()
+    if "front" in names and any("martin_moyce" in d for d in datasets):
+        return _martin_moyce_measures()
+    # any other tank: the largest value of each probe over the run
+    out = []
+    for p in scene.probes:
+        col = p.column
+        out.append(ConvergenceMeasure(f"max_{col}", f"max of probe {p.name}", p.unit,
+                                      lambda d, s, col=col: float(np.nanmax(read_timeseries(d)[col].to_numpy()))))
+    return out
+
+
+# ----------------------------------------------------------------------------- analysis
+def observed_orders(values: list[float], ratio: float = 2.0) -> list[Optional[float]]:
+    """Observed order of each consecutive triple (coarse to fine); None where the differences change sign
+    (oscillatory) or do not shrink (not in the asymptotic range)."""
+    out = []
+    for a, b, c in zip(values[:-2], values[1:-1], values[2:]):
+        d_coarse, d_fine = b - a, c - b
+        if not all(map(math.isfinite, (a, b, c))) or d_fine == 0.0 or d_coarse == 0.0 \
+                or (d_coarse > 0) != (d_fine > 0) or abs(d_fine) >= abs(d_coarse):
+            out.append(None)
+        else:
+            out.append(math.log(abs(d_coarse) / abs(d_fine)) / math.log(ratio))
+    return out
+
+
+# an observed order outside this range is not trusted for an extrapolation: the scheme's formal order is 1-2, and
+# a much higher apparent order comes from differences that happen to shrink (a run-up that peaks at the end
+# of the run gave 6.4 on the reservoir study)
+TRUSTED_ORDER = (0.5, 4.0)
+
+
+def richardson(values: list[float], ratio: float = 2.0) -> tuple[Optional[float], Optional[float]]:
+    """(extrapolated value, order) from the three finest levels; (None, None) without monotone convergence or
+    with an observed order outside TRUSTED_ORDER."""
+    if len(values) < 3:
+        return None, None
+    p = observed_orders(values[-3:], ratio)[0]
+    if p is None or not TRUSTED_ORDER[0] <= p <= TRUSTED_ORDER[1]:
+        return None, None
+    return values[-1] + (values[-1] - values[-2]) / (ratio ** p - 1.0), p
+
+
+def analyse(levels: list[dict], measures: list[ConvergenceMeasure]) -> tuple[list[dict], list[dict]]:
+    """Fill each level's errors; return (levels, per-measure summaries)."""
+    done = [lv for lv in levels if lv.get("status") == "ok"]
+    summaries = []
+    for m in measures:
+        vals = [lv.get(m.key, math.nan) for lv in done]
+        extrap, p = richardson(vals)
+        if m.experiment is not None:
+            ref, kind, label = float(m.experiment()), "experiment", m.experiment_label
+        elif extrap is not None:
+            ref, kind, label = extrap, "richardson", f"Richardson extrapolation (order {p:.2f})"
+        else:
+            ref, kind, label = (vals[-1] if vals else math.nan), "finest", "the finest level"
+        for lv in levels:
+            v = lv.get(m.key, math.nan)
+            if lv.get("status") != "ok" or not math.isfinite(v):
+                lv[f"{m.key}_error"] = math.nan
+            elif kind == "experiment" and ref == 0.0:
+                lv[f"{m.key}_error"] = v   # a deviation from the experiment is its own error
+            else:
+                lv[f"{m.key}_error"] = (v - ref) / abs(ref) if ref else math.nan
+        # with the finest level as reference, its own error is unknown: bound it by the last change
+        if kind == "finest" and len(done) >= 2:
+            last, prev = vals[-1], vals[-2]
+            if math.isfinite(last) and math.isfinite(prev) and last:
+                done[-1][f"{m.key}_error_bound"] = abs(last - prev) / abs(last)
+        orders = observed_orders(vals)
+        if p is None and len(vals) >= 3:
+            p = orders[-1]   # reported, though not used to extrapolate (outside TRUSTED_ORDER)
+        summaries.append({"key": m.key, "label": m.label, "unit": m.unit, "reference": ref, "reference_kind": kind,
+                          "reference_label": label, "richardson": extrap, "observed_order": p,
+                          "orders_by_triple": orders, "values": vals})
+    return levels, summaries
+
+
+# ----------------------------------------------------------------------------- running
+def level_dir(out_dir: Path, dx: float) -> Path:
+    return out_dir / f"dx_{dx:g}"
+
+
+def _finished_same(run_dir: Path, scene: Scene) -> Optional[dict]:
+    """The summary of a finished run of the same resolved scene in run_dir, else None."""
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+        old = Scene.model_validate(json.loads((run_dir / "scene.json").read_text()))
+    except (OSError, ValueError):
+        return None
+    if summary.get("status") != "ok" or old.content_hash() != scene.content_hash():
+        return None
+    return summary
+
+
+def run_convergence(scene_file, out_dir=None, *, levels=4, dx_coarse=None, overrides=(), force=False,
+                    plots=True, progress=True, echo=print) -> dict:
+    """Run the levels (reusing finished ones), analyse, and write convergence.csv/.xlsx/.json/.md/.png."""
+    from .fidelity import level_of, scene_kind, scene_lengths
+    from .runner import run_scene
+
+    base = load_scene(scene_file, list(overrides))
+    if levels < 2:
+        raise SceneError("--levels: at least 2 (3 for an observed order)")
+    if dx_coarse is None:
+        dx_coarse = base.resolution.dx_m * 2 ** (levels - 1)   # the scene's spacing is the finest level
+    out_dir = Path(out_dir) if out_dir is not None else Path("reports") / "convergence" / base.name
+    out_dir.mkdir(parents=True, exist_ok=True)
+    measures = measures_for_scene(base)
+    depth, thickness = scene_lengths(base)
+    # every level is validated before any runs, so a spacing the scene cannot take stops the study at once
+    scenes = []
+    for k in range(levels):
+        dx = dx_coarse / 2 ** k
+        scenes.append((dx, load_scene(scene_file, [*overrides, f"resolution.dx_m={dx!r}"])))
+    rows = []
+    for k, (dx, scene) in enumerate(scenes):
+        run_dir = level_dir(out_dir, dx)
+        summary = None if force else _finished_same(run_dir, scene)
+        reused = summary is not None
+        if summary is None:
+            echo(f"level {k + 1}/{levels}: dx = {dx:g} m ... running into {run_dir}")
+            start = time.perf_counter()
+            result = run_scene(scene, run_dir, progress=progress, plots=plots)
+            summary = result.summary
+            echo(f"  {summary['status']}: {summary['n_fluid_particles']} fluid particles, {summary['n_steps']} steps, "
+                 f"run {summary['run_time_s']:.1f} s (wall {time.perf_counter() - start:.1f} s)")
+        else:
+            echo(f"level {k + 1}/{levels}: dx = {dx:g} m: reusing the finished run in {run_dir}")
+        row = {"level": level_of(depth, thickness, dx), "dx_m": dx, "depth_over_dx": depth / dx,
+               "thickness_over_dx": None if thickness is None else thickness / dx,
+               "status": summary.get("status"), "reused": reused,
+               "n_fluid_particles": summary.get("n_fluid_particles"), "n_wall_particles": summary.get("n_wall_particles"),
+               "n_steps": summary.get("n_steps"), "run_time_s": summary.get("run_time_s"),
+               "compile_time_s": summary.get("compile_time_s"), "max_density_error": summary.get("max_density_error"),
+               "fluid_particles_inside_slide": summary.get("fluid_particles_inside_slide"),
+               "fluid_particles_below_ground": summary.get("fluid_particles_below_ground"),
+               "threads": summary.get("threads"), "run_dir": str(run_dir.relative_to(out_dir))}
+        n = (summary.get("n_fluid_particles") or 0) + (summary.get("n_wall_particles") or 0)
+        row["particle_steps"] = n * (summary.get("n_steps") or 0)
+        row["ns_per_particle_step"] = 1e9 * (summary.get("run_time_s") or math.nan) / max(row["particle_steps"], 1)
+        if row["status"] == "ok":
+            for m in measures:
+                try:
+                    row[m.key] = m.value(run_dir, summary)
+                except Exception as err:  # noqa: BLE001 - a result that cannot be measured is NaN, said so
+                    row[m.key] = math.nan
+                    echo(f"  {m.key}: not measured ({type(err).__name__}: {err})")
+        rows.append(row)
+    rows, summaries = analyse(rows, measures)
+    from .fidelity import preset_for_level
+
+    for row in rows:
+        row["preset"] = preset_for_level(row["level"]) or ""
+    result = {"scene": base.name, "scene_file": str(scene_file), "kind": scene_kind(base), "overrides": list(overrides),
+              "slide_mode": base.slide.mode if base.slide is not None else None,
+              "depth_m": depth, "thickness_m": thickness, "levels": rows, "measures": summaries,
+              "machine": _machine(), "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    write_outputs(out_dir, result)
+    return result
+
+
+def _machine() -> str:
+    import os
+    import platform
+
+    from .batch import available_cores
+
+    return f"{platform.machine()}, {available_cores()} cores, {os.cpu_count()} CPUs, {platform.python_version()}"
+
+
+def level_table(result: dict) -> pd.DataFrame:
+    keys = [m["key"] for m in result["measures"]]
+    cols = ["level", "preset", "dx_m", "depth_over_dx", "thickness_over_dx", "n_fluid_particles", "n_wall_particles",
+            "n_steps", "run_time_s", "compile_time_s", "ns_per_particle_step", "max_density_error",
+            "fluid_particles_inside_slide", "fluid_particles_below_ground", "threads", "status", "reused"]
+    for k in keys:
+        cols += [k, f"{k}_error"]
+    frame = pd.DataFrame(result["levels"])
+    for c in cols:
+        if c not in frame:
+            frame[c] = np.nan
+    return frame[cols]
+
+
+def order_table(result: dict) -> pd.DataFrame:
+    rows = []
+    for m in result["measures"]:
+        rows.append({"measure": m["key"], "label": m["label"], "unit": m["unit"], "reference": m["reference"],
+                     "reference_kind": m["reference_kind"], "reference_label": m["reference_label"],
+                     "richardson_value": m["richardson"], "observed_order": m["observed_order"],
+                     "orders_by_triple": " ".join("-" if p is None else f"{p:.2f}" for p in m["orders_by_triple"])})
+    return pd.DataFrame(rows)
+
+
+def write_outputs(out_dir: Path, result: dict) -> None:
+    from .output.files import atomic_path
+
+    levels, orders = level_table(result), order_table(result)
+    with atomic_path(out_dir / "convergence.csv") as tmp:
+        levels.to_csv(tmp, index=False)
+    with atomic_path(out_dir / "convergence_orders.csv") as tmp:
+        orders.to_csv(tmp, index=False)
+    with atomic_path(out_dir / "convergence.xlsx") as tmp:
+        with pd.ExcelWriter(tmp, engine="openpyxl") as xl:
+            levels.to_excel(xl, sheet_name="levels", index=False)
+            orders.to_excel(xl, sheet_name="orders", index=False)
+    atomic_write_text(out_dir / "convergence.json", json.dumps(to_json_safe(result), indent=2))
+    atomic_write_text(out_dir / "convergence.md", markdown(result))
+    plot_convergence(result, out_dir / "convergence.png")
+
+
+def _fmt(v, digits=3):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    if isinstance(v, (int, np.integer)):
+        return f"{int(v):,}"
+    return f"{v:.{digits}g}"
+
+
+def markdown(result: dict) -> str:
+    ms = result["measures"]
+    head = ["level r", "preset", "dx (m)", "H/dx", "T/dx", "fluid particles", "steps", "run time (s)",
+            "density error", "inside slide / below ground"]
+    head += [f"{m['label']} ({m['unit']}) / error" for m in ms]
+    lines = [f"Convergence of `{result['scene']}` ({result['machine']})", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for lv in result["levels"]:
+        cells = [_fmt(lv["level"]), lv.get("preset") or "", _fmt(lv["dx_m"]), _fmt(lv["depth_over_dx"]),
+                 _fmt(lv.get("thickness_over_dx")), _fmt(lv.get("n_fluid_particles")), _fmt(lv.get("n_steps")),
+                 _fmt(lv.get("run_time_s")), _fmt(lv.get("max_density_error"), 2),
+                 f"{_fmt(lv.get('fluid_particles_inside_slide'))} / {_fmt(lv.get('fluid_particles_below_ground'))}"]
+        for m in ms:
+            err = lv.get(f"{m['key']}_error")
+            bound = lv.get(f"{m['key']}_error_bound")
+            e = f"{100 * err:+.1f} %" if err is not None and math.isfinite(err) else "-"
+            if m["reference_kind"] == "finest" and bound is not None:
+                e = f"(< {100 * bound:.1f} %)"
+            cells.append(f"{_fmt(lv.get(m['key']), 4)} / {e}")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "| result | reference | observed order (finest triple) | orders by triple (coarse to fine) |",
+              "|---|---|---|---|"]
+    for m in ms:
+        ref = f"{_fmt(m['reference'], 4)} ({m['reference_label']})"
+        lines.append(f"| {m['label']} | {ref} | {_fmt(m['observed_order'])} | "
+                     f"{' '.join('-' if p is None else f'{p:.2f}' for p in m['orders_by_triple']) or '-'} |")
+    lines += ["", "Errors are relative, (value - reference) / |reference|; '-' in an order: the differences change "
+              "sign or do not shrink (not in the asymptotic range)."]
+    return "\n".join(lines) + "\n"
+
+
+def plot_convergence(result: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    ms = result["measures"]
+    levels = [lv for lv in result["levels"] if lv.get("status") == "ok"]
+    dx = np.array([lv["dx_m"] for lv in levels])
+    n = len(ms)
+    fig, axes = plt.subplots(2, max(n, 2), figsize=(4.2 * max(n, 2), 7.2), squeeze=False)
+    for k, m in enumerate(ms):
+        ax = axes[0, k]
+        vals = np.array([lv.get(m["key"], np.nan) for lv in levels], dtype=float)
+        ax.plot(dx, vals, "o-", color="C0", label="landsurge")
+        ax.ticklabel_format(axis="y", useOffset=False)
+        if m["reference"] is not None and math.isfinite(m["reference"]) and m["reference_kind"] != "finest":
+            ax.axhline(m["reference"], color="k", ls="--", lw=1, label=m["reference_label"])
+        ax.set_xscale("log")
+        ax.invert_xaxis()
+        ax.set_xlabel("particle spacing dx (m)")
+        ax.set_title(f"{m['label']} ({m['unit']})", fontsize=10)
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    ax = axes[1, 0]
+    for k, m in enumerate(ms):
+        err = np.array([abs(lv.get(f"{m['key']}_error", np.nan)) for lv in levels], dtype=float)
+        ok = np.isfinite(err) & (err > 0)
+        if ok.any():
+            ax.loglog(dx[ok], 100 * err[ok], "o-", color=f"C{k}", label=f"{m['label']} (vs {m['reference_kind']})")
+    if dx.size >= 2:
+        ref = np.array([dx.max(), dx.min()])
+        for p, ls in ((1, ":"), (2, "-.")):
+            ax.loglog(ref, 10.0 * (ref / ref[0]) ** p, color="grey", ls=ls, lw=1, label=f"order {p}")
+    ax.invert_xaxis()
+    ax.set_xlabel("particle spacing dx (m)")
+    ax.set_ylabel("|relative error| (%)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, which="both")
+    ax = axes[1, 1]
+    t = np.array([lv.get("run_time_s") or np.nan for lv in levels], dtype=float)
+    ax.loglog(dx, t, "s-", color="C3")
+    for x_, t_, lv in zip(dx, t, levels):
+        ax.annotate(f"{lv.get('n_fluid_particles', 0):,} p", (x_, t_), fontsize=7, textcoords="offset points",
+                    xytext=(4, 4))
+    ax.invert_xaxis()
+    ax.set_xlabel("particle spacing dx (m)")
+    ax.set_ylabel("run time (s)")
+    ax.set_title("cost", fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    for ax in axes.ravel():
+        if ax.get_xscale() == "log" and dx.size:
+            ax.set_xticks(dx)
+            ax.set_xticklabels([f"{d:g}" for d in dx])
+            ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+            ax.margins(x=0.12)
+    for k in range(2, axes.shape[1]):
+        axes[1, k].axis("off")
+    if axes.shape[1] > 2:
+        rows = [f"dx {lv['dx_m']:g} m: {lv.get('n_fluid_particles') or 0:,} water particles, "
+                f"{lv.get('n_steps') or 0:,} steps, {lv.get('run_time_s') or float('nan'):.3g} s"
+                for lv in levels]
+        orders = [(f"{m['label']}: order {m['observed_order']:.2f}"
+                   + ("" if m["richardson"] is not None or m["reference_kind"] == "experiment"
+                      else " (outside 0.5-4: not used)")) if m["observed_order"] is not None
+                  else f"{m['label']}: no order (not monotone)" for m in ms]
+        axes[1, 2].text(0.0, 1.0, "\n".join(["levels"] + rows + ["", "observed order (finest triple)"] + orders),
+                        va="top", fontsize=8, transform=axes[1, 2].transAxes, family="monospace", wrap=True)
+    fig.suptitle(f"Convergence of {result['scene']}: {len(result['levels'])} levels, dx halved each level", fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+# ----------------------------------------------------------------------------- command line
+@click.command("convergence")
+@click.argument("scene_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--levels", default=4, show_default=True, type=click.IntRange(2, 8), help="number of spacings")
+@click.option("--dx-coarse", "dx_coarse", type=float, default=None,
+              help="spacing of the coarsest level in metres (default: the scene's dx is the finest level)")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="result folder (default reports/convergence/<scene name>/)")
+@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", help="override a scene field")
+@click.option("--force", is_flag=True, help="rerun levels that already have a finished run")
+@click.option("--plots/--no-plots", default=True, help="plots and report.pdf of each level's run")
+@click.option("--progress/--no-progress", default=True)
+def convergence_command(scene_file, levels, dx_coarse, out_dir, assignments, force, plots, progress):
+    """Run SCENE_FILE at LEVELS successively halved spacings; write convergence.csv/.xlsx/.json/.md/.png."""
+    try:
+        result = run_convergence(scene_file, out_dir, levels=levels, dx_coarse=dx_coarse, overrides=assignments,
+                                 force=force, plots=plots, progress=progress, echo=click.echo)
+    except SceneError as err:
+        click.echo(f"error: {err}", err=True)
+        sys.exit(2)
+    out = Path(out_dir) if out_dir is not None else Path("reports") / "convergence" / result["scene"]
+    click.echo(markdown(result))
+    click.echo(f"written: {out / 'convergence.csv'}, convergence.xlsx, convergence.json, convergence.md, convergence.png")
+    if any(lv.get("status") != "ok" for lv in result["levels"]):
+        sys.exit(1)

@@ -1,0 +1,257 @@
+"""Fidelity presets and the expected accuracy of a resolution, from the shipped convergence studies.
+
+A scene's resolution is one number here, the **resolution level** r: the particle spacing relative to the
+``standard`` preset's, which puts ``STANDARD_DEPTH_OVER_DX`` particles in the water depth H, or
+``STANDARD_THICKNESS_OVER_DX`` in the slide's thickness T, whichever gives the smaller spacing::
+
+    dx(r) = min(H / 40, T / 10) / r        r(dx) = min(H / 40, T / 10) / dx
+
+Presets: ``draft`` r = 0.5, ``standard`` r = 1, ``fine`` r = 2, and ``screening`` (the empirical equations of
+:mod:`landsurge.screening`, no SPH).  Halving dx doubles r and costs about 8 times as much in 2D (4 times
+the particles, twice the steps).
+
+The expected error of a run at level r is read from the convergence study of the reference scene of its kind
+(``landsurge convergence``, stored in ``landsurge/data/convergence/*.json``): the reservoir landslide for
+scenes with a slide, the Zhou dam break for tanks.  Between measured levels the error is interpolated in
+log(r) on log(|error|); outside them it is not extrapolated (a coarser run is "worse than" the coarsest
+level's error, a finer one "better than" the finest's).  The figures are those of the reference scene, not
+a bound for every scene: a scene far from its reference should be checked with its own convergence study.
+"""
+from __future__ import annotations
+
+import json
+import math
+from importlib import resources
+from typing import Optional
+
+STANDARD_DEPTH_OVER_DX = 40.0
+STANDARD_THICKNESS_OVER_DX = 10.0
+PRESET_LEVELS = {"draft": 0.5, "standard": 1.0, "fine": 2.0}
+FIDELITY_NAMES = ("screening", "draft", "standard", "fine")
+# the reference convergence study of each kind of scene
+REFERENCE_STUDY = {"slide": "reservoir_landslide", "tank": "dam_break_zhou", "valley": "reservoir_landslide"}
+
+
+class FidelityError(ValueError):
+    """A fidelity request the data cannot answer (the message says why and what is possible)."""
+
+
+def controlling_lengths(depth_m: float, thickness_m: Optional[float]) -> float:
+    """The standard spacing min(H / 40, T / 10) (T: the slide's thickness, None without a slide)."""
+    ref = depth_m / STANDARD_DEPTH_OVER_DX
+    if thickness_m is not None:
+        ref = min(ref, thickness_m / STANDARD_THICKNESS_OVER_DX)
+    return ref
+
+
+def scene_lengths(scene) -> tuple[float, Optional[float]]:
+    """(water depth H, slide thickness T or None) of a validated scene."""
+    thickness = None
+    if scene.slide is not None:
+        from .scene import slide_shape
+
+        thickness = float(slide_shape(scene.slide).thickness_m)
+    return float(scene.water_depth_m), thickness
+
+
+def dx_for_level(depth_m: float, thickness_m: Optional[float], level: float) -> float:
+    return controlling_lengths(depth_m, thickness_m) / level
+
+
+def level_of(depth_m: float, thickness_m: Optional[float], dx_m: float) -> float:
+    return controlling_lengths(depth_m, thickness_m) / dx_m
+
+
+def scene_level(scene) -> float:
+    depth, thickness = scene_lengths(scene)
+    return level_of(depth, thickness, scene.resolution.dx_m)
+
+
+def preset_for_level(level: float) -> Optional[str]:
+    for name, value in PRESET_LEVELS.items():
+        if abs(level / value - 1.0) < 0.02:
+            return name
+    return None
+
+
+def scene_kind(scene) -> str:
+    return "slide" if scene.slide is not None else ("valley" if scene.valley is not None else "tank")
+
+
+# ----------------------------------------------------------------------------- reference convergence data
+def reference_data(kind: str) -> Optional[dict]:
+    """The stored convergence study for a kind of scene (None if not shipped)."""
+    name = REFERENCE_STUDY.get(kind)
+    if name is None:
+        return None
+    path = resources.files("landsurge") / "data" / "convergence" / f"{name}.json"
+    if not path.is_file():
+        return None
+    return json.loads(path.read_text())
+
+
+def _interp_error(levels, errors, level) -> tuple[float, str]:
+    """|relative error| at ``level`` from measured (level, error) pairs: log-log interpolation inside,
+    ('>=' coarsest / '<=' finest) outside.  Returns (value, qualifier)."""
+    pairs = sorted((lv, abs(e)) for lv, e in zip(levels, errors) if e is not None and math.isfinite(e))
+    if not pairs:
+        return math.nan, "unknown"
+    if level <= pairs[0][0] * (1 + 1e-9):
+        return pairs[0][1], "=" if abs(level / pairs[0][0] - 1) < 0.02 else ">="
+    if level >= pairs[-1][0] * (1 - 1e-9):
+        return pairs[-1][1], "=" if abs(level / pairs[-1][0] - 1) < 0.02 else "<="
+    for (l0, e0), (l1, e1) in zip(pairs[:-1], pairs[1:]):
+        if l0 <= level <= l1:
+            if abs(level / l0 - 1) < 0.02:
+                return e0, "="
+            if abs(level / l1 - 1) < 0.02:
+                return e1, "="
+            u = math.log(level / l0) / math.log(l1 / l0)
+            if e0 > 0 and e1 > 0:
+                return math.exp((1 - u) * math.log(e0) + u * math.log(e1)), "~"
+            return (1 - u) * e0 + u * e1, "~"
+    return math.nan, "unknown"
+
+
+def level_errors(data: dict, key: str) -> list[Optional[float]]:
+    """Each level's |relative error| in ``key``; where the reference is the finest level itself, its own error
+    is unknown and its bound (the change from the level before) stands in."""
+    out = []
+    for row in data["levels"]:
+        bound = row.get(f"{key}_error_bound")
+        out.append(bound if bound is not None else row.get(f"{key}_error"))
+    return out
+
+
+def expected_errors(kind: str, level: float, slide_mode: Optional[str] = None) -> list[dict]:
+    """Expected |relative error| of each measure of the reference study at resolution level ``level``:
+    [{key, label, error, qualifier ('=' measured, '~' interpolated, '>=' / '<=' beyond the levels, 'unknown'),
+    reference_kind, study}].  The slide's speed is quoted only for a slide moved by the same mode as the
+    reference's (the empirical motion does not depend on the water's resolution; a coupled one does)."""
+    data = reference_data(kind)
+    if data is None:
+        return []
+    levels = [row["level"] for row in data["levels"]]
+    out = []
+    for m in data["measures"]:
+        value, qual = _interp_error(levels, level_errors(data, m["key"]), level)
+        bounded = any(row.get(f"{m['key']}_error_bound") is not None and abs(row["level"] / level - 1) < 0.02
+                      for row in data["levels"])
+        if bounded and qual == "=":
+            qual = "<="
+        if m["key"] == "max_slide_speed_mps" and slide_mode is not None and slide_mode != data.get("slide_mode"):
+            value, qual = math.nan, "unknown"
+        out.append({"key": m["key"], "label": m["label"], "error": value, "qualifier": qual,
+                    "reference_kind": m["reference_kind"], "study": data["scene"]})
+    return out
+
+
+def reference_cost(kind: str, level: float) -> Optional[dict]:
+    """Measured run time of the reference study at the nearest level (and its particles, steps)."""
+    data = reference_data(kind)
+    if data is None:
+        return None
+    row = min(data["levels"], key=lambda r: abs(math.log(r["level"] / level)))
+    return {"level": row["level"], "run_time_s": row["run_time_s"], "n_fluid_particles": row["n_fluid_particles"],
+            "n_steps": row["n_steps"], "study": data["scene"], "machine": data.get("machine", "")}
+
+
+def level_for_target(kind: str, target: float, measure: Optional[str] = None) -> dict:
+    """The coarsest measured level of the reference study whose |relative error| meets ``target`` in
+    ``measure`` (default: every measure).  Raises FidelityError with the best value reached otherwise."""
+    data = reference_data(kind)
+    if data is None:
+        raise FidelityError(f"no convergence data for {kind} scenes; give resolution.dx_m or a fidelity preset")
+    keys = [m["key"] for m in data["measures"]]
+    if measure is not None and measure not in keys:
+        raise FidelityError(f"--target-measure {measure!r}: the convergence study {data['scene']} has "
+                            f"{', '.join(keys)}")
+    use = [measure] if measure else keys
+    rows = sorted(data["levels"], key=lambda r: r["level"])
+    best = None
+    for row in rows:
+        errs = [row.get(f"{k}_error_bound", row.get(f"{k}_error")) for k in use]
+        if any(e is None or not math.isfinite(e) for e in errs):
+            continue
+        worst = max(abs(e) for e in errs)
+        if best is None or worst < best[1]:
+            best = (row, worst)
+        if worst <= target:
+            return {"level": row["level"], "error": worst, "measures": use, "study": data["scene"],
+                    "preset": preset_for_level(row["level"])}
+    reached = "no level has a known error" if best is None else \
+        f"the best level (r = {best[0]['level']:g}) reaches {100 * best[1]:.3g} %"
+    raise FidelityError(f"--target-error {target:g}: the convergence study of {data['scene']} does not meet "
+                        f"{100 * target:.3g} % in {', '.join(use)}; {reached}. Ask for a larger error, or run "
+                        f"`landsurge convergence` on this scene with finer levels")
+
+
+def describe(kind: str, level: float, depth_m: float, thickness_m: Optional[float], dx_m: float) -> dict:
+    """What a report prints about a run's resolution: its level and preset, H/dx and T/dx, and the expected
+    error of each measure."""
+    return {"level": level, "preset": preset_for_level(level), "dx_m": dx_m, "depth_over_dx": depth_m / dx_m,
+            "thickness_over_dx": None if thickness_m is None else thickness_m / dx_m,
+            "expected_errors": expected_errors(kind, level), "reference_cost": reference_cost(kind, level)}
+
+
+def format_error(entry: dict) -> str:
+    value = entry["error"]
+    if not math.isfinite(value):
+        return "unknown (the reference study's slide moves by another mode)" if entry["qualifier"] == "unknown" \
+            and entry["key"] == "max_slide_speed_mps" else "unknown"
+    q = {"=": "", "~": "about ", ">=": "at least ", "<=": "at most "}.get(entry["qualifier"], "")
+    return f"{q}{100 * value:.2g} %"
+
+
+def accuracy_lines(scene, summary: Optional[dict] = None) -> list[str]:
+    """What every report and the command line say about a run's accuracy and cost: its level (preset), H/dx
+    and T/dx, the expected error of each result from the reference convergence study, this run's cost and
+    the other presets' expected errors with their cost scaled from this run (cost ~ r^3 in 2D)."""
+    summary = summary or {}
+    if scene.resolution.fidelity == "screening":
+        return ["This run: fidelity 'screening', the empirical impulse-wave equations only (no SPH); their "
+                "accuracy is that of the experiments they were fitted to, inside the validity ranges on the "
+                "screening pages, and is unknown outside them. Cost: "
+                f"{summary.get('run_time_s', 0.0):.2g} s."]
+    kind = scene_kind(scene)
+    depth, thickness = scene_lengths(scene)
+    dx = scene.resolution.dx_m
+    level = level_of(depth, thickness, dx)
+    preset = preset_for_level(level)
+    ratios = f"H/dx = {depth / dx:.3g}" + (f", T/dx = {thickness / dx:.3g}" if thickness is not None else "")
+    name = f"fidelity '{preset}'" if preset else "a custom spacing"
+    mode = scene.slide.mode if scene.slide is not None else None
+    errors = expected_errors(kind, level, mode)
+    data = reference_data(kind)
+    run_time = summary.get("run_time_s")
+    cost = f"cost {run_time:.3g} s of run time" if run_time is not None else "cost not measured"
+    if summary.get("compile_time_s") is not None:
+        cost += f" (+{summary['compile_time_s']:.2g} s compile)"
+    head = f"This run: {name} (resolution level r = {level:.3g}: {ratios}), {cost}."
+    if not errors:
+        return [head + " No convergence data is shipped for this kind of scene: run `landsurge convergence` to "
+                "measure its accuracy."]
+    against = {"experiment": "the experiment", "richardson": "the Richardson extrapolation",
+               "finest": "the finest level"}
+    lines = [head, f"Expected error (from the convergence study of {data['scene']}, against "
+             f"{' / '.join(sorted({against.get(e['reference_kind'], e['reference_kind']) for e in errors}))}): "
+             + "; ".join(f"{e['label']} {format_error(e)}" for e in errors) + "."]
+    if run_time:
+        others = []
+        for other, lv in PRESET_LEVELS.items():
+            if other == preset:
+                continue
+            est = run_time * (lv / level) ** 3
+            errs = expected_errors(kind, lv, mode)
+            others.append(f"{other} (r = {lv:g}, dx = {dx_for_level(depth, thickness, lv):.3g} m): about "
+                          f"{_duration(est)}, " + ", ".join(f"{e['label']} {format_error(e)}" for e in errs))
+        lines.append("Other presets for this scene (cost scaled from this run as r^3): " + "; ".join(others) + ".")
+    return lines
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.2g} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.2g} min"
+    return f"{seconds / 3600:.2g} h"

@@ -1,0 +1,171 @@
+"""How fine a scene can be on this machine: the particle count and memory of a run, estimated from the
+scene's geometry before anything is built, against the memory the machine has available.
+
+The estimate (:func:`estimate`) counts
+
+* fluid particles: the water area over the area per particle (dx^2; staggered lattice dx^2 / 2); a valley's
+  water is the area under its still-water level above the filleted ground, a tank's the sum of its blocks;
+* wall particles: a valley's ground is ``layers`` rows (enough for the kernel support 2h) under the whole
+  profile; a tank's walls are ``layers`` rows along both sides and the bottom, with filled corners;
+* slide particles: the slide's area over dx^2 plus its base row;
+
+and prices them at the bytes per particle measured as the peak resident memory (RSS) of whole runs (the
+solver's arrays, the particle builder's temporaries and the Python-side outputs), plus the animation frames
+a valley run keeps until the end (13 bytes per moving particle per frame, twice while frames.npz is written)
+and the memory of the process before it builds anything (Python, numpy, numba's compiled code).
+
+Measured on the project's machine (Linux x86-64, numpy float64), peak RSS of runs at several spacings
+(``python -c ...resource.getrusage...``, slopes between the sizes):
+
+* still tank, 130,032 -> 510,032 particles: 274 -> 477 MB, 534 bytes per particle;
+* reservoir valley (runs of a few steps, so few animation frames), 30,178 -> 176,948 particles: 259 -> 363 MB,
+  703 bytes per particle (the valley builder lays a lattice over the profile's whole bounding box);
+* the same valley to t = 0.2 s with the default 120 frames: 4.1 kB per particle (the frames' 3.1 kB
+  included), without them 0.5 kB;
+* the process before the particles: 205-240 MB (imports, numba's cache, the first compilation).
+
+The solver arrays alone are (N_FIELDS + N_RATES + N_SORTED_FIELDS) float64 rows and 7 int64/float64
+vectors per particle: 320 bytes with the current layout (:func:`solver_bytes_per_particle`).
+"""
+from __future__ import annotations
+
+import math
+import os
+
+# peak-RSS bytes per particle of whole runs (see the module docstring), rounded up
+TANK_BYTES_PER_PARTICLE = 560.0
+VALLEY_BYTES_PER_PARTICLE = 740.0
+# an animation frame stores x, z (float32), speed (float16), kind (int8), body (int16) of each moving particle;
+# frames.npz concatenates them, so they are held twice while it is written
+FRAME_BYTES_PER_PARTICLE = 2.0 * 13.0
+# the process before it builds particles (measured 205-240 MB), plus the solver's first compilation when the
+# on-disk cache is cold (a fresh install; measured +120 MB of peak RSS: a 130,000-particle tank run peaked at
+# 393 MB cold and 274 MB warm)
+COMPILE_BYTES = 150.0e6
+BASE_BYTES = 260.0e6 + COMPILE_BYTES
+# a run may use this fraction of the memory available when it is loaded (the rest: plots, the report,
+# the operating system and whatever else starts meanwhile)
+USABLE_FRACTION = 0.8
+
+
+def solver_bytes_per_particle() -> int:
+    """Bytes per particle of the compiled solver's own arrays (landsurge.sph.solver.WaterSolver)."""
+    from .sph import layout as L
+
+    return 8 * (L.N_FIELDS + L.N_RATES + L.N_SORTED_FIELDS) + 8 * 7  # + kind, body, pid, 2 scratch, work, flags
+
+
+def available_memory_bytes() -> float | None:
+    """Memory available to a new process: MemAvailable of /proc/meminfo (Linux), else the free physical pages
+    (os.sysconf); None when neither is known."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES")) * float(os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _wall_layers(scene, dx) -> tuple[int, float]:
+    """Wall particle rows and the lattice's row spacing s, as the particle builders choose them."""
+    solver = scene.solver
+    s = 0.5 * dx if solver.lattice == "staggered" else dx
+    h = solver.kernel.h_over_dx * dx
+    if solver.walls.name == "lennard_jones":
+        return 2, s
+    return solver.walls.layers or int(math.ceil(2.0 * h / s - 1e-9)), s
+
+
+def _area_per_particle(scene, dx) -> float:
+    return 0.5 * dx * dx if scene.solver.lattice == "staggered" else dx * dx
+
+
+def geometry_terms(scene, path=None) -> dict:
+    """Spacing-independent lengths and areas of a scene: particles(dx) = areas / a(dx) + lengths * rows / s."""
+    if scene.valley is None:
+        tank = scene.tank
+        area = sum((b.x_max_m - b.x_min_m) * (b.y_max_m - b.y_min_m) for b in scene.water.blocks)
+        return {"kind": "tank", "water_area_m2": area, "wall_length_m": 2.0 * tank.height_m + tank.length_m,
+                "corners": 2, "slide_area_m2": 0.0, "slide_length_m": 0.0}
+    from .landslide.path import GroundPath
+
+    valley = scene.valley
+    # the modelled profile (shorter than profile_m where the valley ends in an absorbing zone)
+    profile = getattr(valley, "model_profile_m", valley.profile_m)
+    if path is None or list(profile) != list(valley.profile_m):
+        path = GroundPath(profile, valley.corner_radius_m)
+    level = valley.water_level_m
+    _, x, z, _, _ = path.sample(max(path.length_m / 4000.0, 1e-6))
+    depth = [max(level - zi, 0.0) for zi in z]
+    area = sum((x[i + 1] - x[i]) * 0.5 * (depth[i] + depth[i + 1]) for i in range(len(x) - 1))
+    slide_area = slide_length = 0.0
+    if scene.slide is not None:
+        from .scene import slide_shape
+
+        shape = slide_shape(scene.slide)
+        slide_area, slide_length = shape.area_m2, shape.length_m
+    return {"kind": "valley", "water_area_m2": float(area), "wall_length_m": float(path.length_m), "corners": 0,
+            "slide_area_m2": float(slide_area), "slide_length_m": float(slide_length)}
+
+
+def estimate(scene, dx=None, path=None, terms=None) -> dict:
+    """Particles and peak memory (bytes) of a run of ``scene`` at spacing ``dx`` (default: the scene's)."""
+    dx = float(dx if dx is not None else scene.resolution.dx_m)
+    terms = terms or geometry_terms(scene, path)
+    layers, s = _wall_layers(scene, dx)
+    a = _area_per_particle(scene, dx)
+    fluid = terms["water_area_m2"] / a
+    walls = terms["wall_length_m"] * layers / s + terms["corners"] * layers * layers
+    slide = terms["slide_area_m2"] / a + terms["slide_length_m"] / s if terms["slide_area_m2"] > 0.0 else 0.0
+    n = fluid + walls + slide
+    if terms["kind"] == "valley":
+        frames = scene.output.animation_frames
+        per = VALLEY_BYTES_PER_PARTICLE
+        frame_bytes = frames * FRAME_BYTES_PER_PARTICLE * (fluid + slide)
+    else:
+        per, frame_bytes = TANK_BYTES_PER_PARTICLE, 0.0
+    return {"dx_m": dx, "fluid": fluid, "walls": walls, "slide": slide, "particles": n,
+            "bytes": BASE_BYTES + per * n + frame_bytes}
+
+
+def finest_dx(scene, budget_bytes: float, path=None, terms=None) -> float:
+    """The smallest spacing whose estimated peak memory fits in ``budget_bytes``, rounded up to 3 significant
+    digits (so that it fits); the estimate falls as dx grows, so a bisection on log(dx) finds it."""
+    terms = terms or geometry_terms(scene, path)
+    if estimate(scene, 100.0, terms=terms)["bytes"] > budget_bytes:
+        return math.inf
+    lo, hi = 1e-9, 100.0  # lo does not fit, hi fits
+    for _ in range(200):
+        mid = math.sqrt(lo * hi)
+        if estimate(scene, mid, terms=terms)["bytes"] <= budget_bytes:
+            hi = mid
+        else:
+            lo = mid
+        if hi / lo < 1.0 + 1e-9:
+            break
+    step = 10.0 ** (math.floor(math.log10(hi)) - 2)
+    return float(f"{math.ceil(hi / step - 1e-6) * step:.3g}")
+
+
+def check_memory(scene, source: str, path=None, available=None) -> None:
+    """Refuse (SceneError naming resolution.dx_m) a scene whose run would not fit in this machine's memory."""
+    from .scene import SceneError
+
+    available = available_memory_bytes() if available is None else available
+    if available is None:
+        return
+    terms = geometry_terms(scene, path)
+    est = estimate(scene, terms=terms)
+    budget = USABLE_FRACTION * available
+    if est["bytes"] <= budget:
+        return
+    allowed = finest_dx(scene, budget, terms=terms)
+    raise SceneError(
+        f"{source}: field resolution.dx_m: {scene.resolution.dx_m:g} m needs about {est['particles']:,.0f} particles, "
+        f"{est['bytes'] / 1e9:.1f} GB; this machine has {available / 1e9:.1f} GB available (a run may use "
+        f"{USABLE_FRACTION:.0%} of it); allowed dx_m >= {allowed:.3g} m")

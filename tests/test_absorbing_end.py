@@ -1,0 +1,97 @@
+"""The absorbing end of a valley: the far part is not modelled (fewer particles), a damping zone absorbs the
+wave before the end wall, and the results say that the far bank was not modelled.
+
+Oracle: the wedge's wave in a 12 m channel (no reflection reaches the gauges within the run) against the same
+channel cut at x = 6 m, once with the damping zone and once with a bare end wall (a negligible damping rate).
+The gauge records after the reflection from x = 6 m has come back (t > 1.5 s) must differ from the long
+channel's by clearly less with the damping zone than with the bare wall.  Measured at dx = 0.1 m: late RMS
+differences 0.0151 / 0.0128 m (gauges at 2.5 / 3.0 m) with damping, 0.0270 / 0.0264 m with the bare wall,
+and 0.0077 / 0.0031 m between the long channel and one cut at 11 m (the floor: runs with different particle
+sets diverge in the splash)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from landsurge.runner import run_scene
+from landsurge.scene import SceneError, scene_from_dict
+from landsurge.validate import study_path
+
+
+def _scene(end=None, **valley):
+    d = yaml.safe_load(study_path("wedge_slide").read_text())
+    d["valley"]["profile_m"] = [[0.0, 1.6], [1.6, 0.0], [12.0, 0.0], [14.0, 1.4]]
+    d["valley"].update(valley)
+    d["resolution"] = {"dx_m": 0.1}
+    d["time"] = {"t_end_s": 3.5, "output_interval_s": 0.01}
+    d["gauges"] = [{"name": "G1", "x_m": 2.5}, {"name": "G2", "x_m": 3.0}]
+    d["output"] = {"snapshot_times_s": [], "animation_frames": 0, "progress": False}
+    if end is not None:
+        d["valley"]["absorbing_end"] = end
+    return scene_from_dict(d, "channel")
+
+
+@pytest.fixture(scope="module")
+def channel_runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("absorb")
+    cases = {"long": None, "absorbing": {"x_m": 6.0, "damping_length_m": 2.5},
+             "wall": {"x_m": 6.0, "damping_length_m": 2.5, "damping_rate_per_s": 1e-6}}
+    out = {}
+    for name, end in cases.items():
+        result = run_scene(_scene(end), root / name, progress=False, plots=False)
+        out[name] = (result.summary, pd.read_csv(root / name / "timeseries.csv"))
+    return out
+
+
+def _late_rms(a, b, t, after=1.5):
+    n = min(len(a), len(b))
+    late = t[:n] > after
+    return float(np.sqrt(np.nanmean((a[:n][late] - b[:n][late]) ** 2)))
+
+
+def test_damping_zone_absorbs_the_reflection(channel_runs):
+    ref = channel_runs["long"][1]
+    t = ref["time_s"].to_numpy()
+    for gauge in ("G1_m", "G2_m"):
+        damped = _late_rms(channel_runs["absorbing"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
+        wall = _late_rms(channel_runs["wall"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
+        assert damped < 0.7 * wall, (gauge, damped, wall)
+
+
+def test_cut_valley_is_cheaper_and_says_the_far_bank_is_not_modelled(channel_runs):
+    long_s = channel_runs["long"][0]
+    cut_s = channel_runs["absorbing"][0]
+    for s in (long_s, cut_s):
+        assert s["status"] == "ok"
+        assert s["fluid_particles_inside_slide"] == 0 and s["fluid_particles_below_ground"] == 0
+        assert s["fluid_particles_removed"] == 0
+    assert cut_s["n_fluid_particles"] < 0.5 * long_s["n_fluid_particles"]
+    assert cut_s["max_runup_m"] is None and cut_s["far_bank_modelled"] is False
+    assert cut_s["absorbing_end_x_m"] == 6.0 and cut_s["damping_zone_start_x_m"] == 3.5
+    assert long_s["max_runup_m"] is not None
+    # the amplitude is measured over open water only, before the damping zone
+    assert cut_s["x_of_max_wave_amplitude_m"] < 3.5
+
+
+def test_absorbing_end_refusals():
+    with pytest.raises(SceneError, match=r"gauges.1.x_m: 3 m lies in or beyond the damping zone"):
+        _scene({"x_m": 5.0, "damping_length_m": 2.5})
+    with pytest.raises(SceneError, match=r"damping_length_m: 0.5 m is under 10 particle spacings"):
+        _scene({"x_m": 6.0, "damping_length_m": 0.5})
+    with pytest.raises(SceneError, match=r"the damping zone \[11, 15\] m must lie inside the profile"):
+        _scene({"x_m": 15.0, "damping_length_m": 4.0})
+    with pytest.raises(SceneError, match="in or beyond the damping zone"):
+        d = yaml.safe_load(study_path("wedge_slide").read_text())
+        d["valley"]["absorbing_end"] = {"x_m": 2.5, "damping_length_m": 1.5}
+        d["gauges"] = []
+        scene_from_dict(d, "channel")
+
+
+def test_model_profile_is_cut_with_a_vertical_end_wall():
+    scene = _scene({"x_m": 6.0, "damping_length_m": 2.5})
+    assert scene.valley.model_profile_m == [(0.0, 1.6), (1.6, 0.0), (6.0, 0.0), (6.0, 1.6)]
+    assert json.loads(json.dumps(scene.model_dump(mode="json")))["valley"]["profile_m"][-1] == [14.0, 1.4]

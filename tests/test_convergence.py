@@ -1,0 +1,167 @@
+"""Convergence study and fidelity presets: orders and extrapolation against analytic sequences, the level
+table and its reuse on a small tank, presets resolving to spacings, target errors and screening-only runs."""
+from __future__ import annotations
+
+import json
+import math
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from landsurge import fidelity
+from landsurge.cli import main
+from landsurge.convergence import ConvergenceMeasure, analyse, observed_orders, richardson, run_convergence
+from landsurge.scene import SceneError, load_scene
+from landsurge.validate import study_path
+
+
+# ----------------------------------------------------------------------------- analysis oracles
+@pytest.mark.parametrize("order", [1.0, 2.0, 1.5])
+def test_observed_order_and_richardson_exact_for_power_law(order):
+    dx = [0.4, 0.2, 0.1, 0.05]
+    values = [3.0 + 0.7 * h ** order for h in dx]
+    for p in observed_orders(values):
+        assert p == pytest.approx(order, rel=1e-9)
+    extrap, p = richardson(values)
+    assert p == pytest.approx(order, rel=1e-9)
+    assert extrap == pytest.approx(3.0, abs=1e-12)
+
+
+def test_observed_order_refuses_oscillating_or_growing_differences():
+    assert observed_orders([1.0, 2.0, 1.5]) == [None]          # differences change sign
+    assert observed_orders([1.0, 1.1, 1.3]) == [None]          # differences grow
+    assert richardson([1.0, 2.0, 1.5]) == (None, None)
+    assert richardson([1.0, 1.5]) == (None, None)              # two levels: no order
+
+
+def _measure(key, experiment=None):
+    return ConvergenceMeasure(key, key, "m", lambda d, s: math.nan,
+                              (lambda: experiment) if experiment is not None else None, "exp")
+
+
+def test_analyse_errors_against_experiment_richardson_and_finest():
+    levels = [{"status": "ok", "a": 1.2, "b": 3.0 + 0.4, "c": 1.0},
+              {"status": "ok", "a": 1.1, "b": 3.0 + 0.1, "c": 2.0},
+              {"status": "ok", "a": 1.05, "b": 3.0 + 0.025, "c": 1.5}]
+    rows, summaries = analyse(levels, [_measure("a", experiment=1.0), _measure("b"), _measure("c")])
+    by_key = {s["key"]: s for s in summaries}
+    assert by_key["a"]["reference_kind"] == "experiment"
+    assert rows[0]["a_error"] == pytest.approx(0.2)
+    assert rows[2]["a_error"] == pytest.approx(0.05)
+    assert by_key["b"]["reference_kind"] == "richardson"
+    assert by_key["b"]["observed_order"] == pytest.approx(2.0)
+    assert by_key["b"]["reference"] == pytest.approx(3.0)
+    assert rows[1]["b_error"] == pytest.approx(0.1 / 3.0)
+    # c oscillates: reference is the finest level, whose own error is bounded by its last change
+    assert by_key["c"]["reference_kind"] == "finest"
+    assert by_key["c"]["observed_order"] is None
+    assert rows[2]["c_error"] == 0.0
+    assert rows[2]["c_error_bound"] == pytest.approx(0.5 / 1.5)
+
+
+# ----------------------------------------------------------------------------- the command on a small tank
+def test_convergence_study_on_a_still_tank_writes_table_and_reuses_levels(tmp_path):
+    over = ["time.t_end_s=0.15", "output.snapshot_interval_s=null", "time.output_interval_s=0.01"]
+    out = tmp_path / "conv"
+    result = run_convergence(study_path("still_tank"), out, levels=3, dx_coarse=0.25, overrides=over, plots=False,
+                             progress=False, echo=lambda *_: None)
+    for name in ("convergence.csv", "convergence_orders.csv", "convergence.xlsx", "convergence.json",
+                 "convergence.md", "convergence.png"):
+        assert (out / name).is_file(), name
+    table = pd.read_csv(out / "convergence.csv")
+    assert list(table["dx_m"]) == [0.25, 0.125, 0.0625]
+    assert list(table["status"]) == ["ok"] * 3
+    # particles grow 4x per halving (the 2 m x 1 m water block on the lattice)
+    assert list(table["n_fluid_particles"]) == [32, 128, 512]
+    assert (table["n_steps"].diff().dropna() > 0).all()
+    assert {"max_bottom_Pa", "max_bottom_Pa_error"} <= set(table.columns)
+    assert json.loads((out / "convergence.json").read_text())["scene"] == "still_tank"
+    # a second call reuses every finished level (same resolved scenes) and gives the same table
+    again = run_convergence(study_path("still_tank"), out, levels=3, dx_coarse=0.25, overrides=over, plots=False,
+                            progress=False, echo=lambda *_: None)
+    assert all(lv["reused"] for lv in again["levels"])
+    assert [lv["max_bottom_Pa"] for lv in again["levels"]] == [lv["max_bottom_Pa"] for lv in result["levels"]]
+
+
+def test_convergence_refuses_a_level_the_scene_cannot_take(tmp_path):
+    runner = CliRunner()
+    res = runner.invoke(main, ["convergence", str(study_path("still_tank")), "--levels", "2", "--dx-coarse", "0.5",
+                               "--out", str(tmp_path / "c")])
+    assert res.exit_code == 2
+    assert "resolution.dx_m" in res.output and "at least 4 particles" in res.output
+    assert not (tmp_path / "c").exists() or not any((tmp_path / "c").iterdir())
+
+
+# ----------------------------------------------------------------------------- fidelity presets
+def test_presets_resolve_to_the_smaller_of_depth_and_thickness_spacings():
+    # reservoir: H = 50 m, T = 10 m: min(50/40, 10/10) = 1 m is standard
+    for name, dx in (("draft", 2.0), ("standard", 1.0), ("fine", 0.5)):
+        scene = load_scene(study_path("reservoir_landslide"), [f"resolution.fidelity={name}"])
+        assert scene.resolution.dx_m == pytest.approx(dx)
+        assert scene.resolution.fidelity == name
+    # a tank (no slide): H/40
+    scene = load_scene(study_path("dam_break_zhou"), ["resolution.fidelity=standard"])
+    assert scene.resolution.dx_m == pytest.approx(0.6 / 40)
+    assert fidelity.scene_level(scene) == pytest.approx(1.0)
+
+
+def test_spacing_and_fidelity_replace_each_other_and_both_in_a_file_is_an_error(tmp_path):
+    scene = load_scene(study_path("dam_break_zhou"), ["resolution.fidelity=fine", "resolution.dx_m=0.05"])
+    assert scene.resolution.dx_m == 0.05 and scene.resolution.fidelity is None
+    text = study_path("dam_break_zhou").read_text().replace("resolution: {dx_m: 0.015}",
+                                                            "resolution: {dx_m: 0.015, fidelity: draft}")
+    bad = tmp_path / "both.yaml"
+    bad.write_text(text)
+    with pytest.raises(SceneError, match=r"both.yaml: field resolution: give dx_m .* not both"):
+        load_scene(bad)
+    with pytest.raises(SceneError, match="'screening' needs a slide scene"):
+        load_scene(study_path("dam_break_zhou"), ["resolution.fidelity=screening"])
+
+
+def test_interpolated_expected_error_and_target_choice(monkeypatch):
+    data = {"scene": "synthetic", "measures": [{"key": "a", "label": "a", "reference_kind": "richardson"}],
+            "levels": [{"level": 0.25, "a_error": 0.16}, {"level": 0.5, "a_error": 0.04},
+                       {"level": 1.0, "a_error": 0.01}, {"level": 2.0, "a_error": 0.0025}]}
+    monkeypatch.setattr(fidelity, "reference_data", lambda kind: data)
+    e = fidelity.expected_errors("slide", 0.5 * math.sqrt(2.0))[0]     # half-way in log r: geometric mean
+    assert e["qualifier"] == "~" and e["error"] == pytest.approx(0.02)
+    assert fidelity.expected_errors("slide", 0.1)[0]["qualifier"] == ">="
+    assert fidelity.expected_errors("slide", 4.0)[0]["qualifier"] == "<="
+    assert fidelity.level_for_target("slide", 0.05)["level"] == 0.5
+    assert fidelity.level_for_target("slide", 0.01)["level"] == 1.0
+    with pytest.raises(fidelity.FidelityError, match=r"does not meet 0.1 %.*reaches 0.25 %"):
+        fidelity.level_for_target("slide", 0.001)
+
+
+def test_shipped_convergence_data_answers_a_target_consistently():
+    """The chosen level meets the target in the stored study, and the next coarser level does not."""
+    data = fidelity.reference_data("slide")
+    if data is None:
+        pytest.fail("landsurge/data/convergence/reservoir_landslide.json is not shipped")
+    rows = sorted(data["levels"], key=lambda r: r["level"])
+    keys = [m["key"] for m in data["measures"]]
+    worst = [max(abs(r[f"{k}_error"]) for k in keys) for r in rows if all(
+        r.get(f"{k}_error") is not None for k in keys)]
+    target = sorted(worst)[len(worst) // 2] * 1.01
+    choice = fidelity.level_for_target("slide", target)
+    k = [r["level"] for r in rows].index(choice["level"])
+    assert choice["error"] <= target
+    assert all(w > target for w in worst[:k])
+
+
+def test_cli_run_rejects_two_resolution_requests():
+    res = CliRunner().invoke(main, ["run", str(study_path("dam_break_zhou")), "--dx", "0.05", "--fidelity", "draft"])
+    assert res.exit_code == 2 and "give one of --dx, --fidelity and --target-error" in res.output
+
+
+def test_screening_fidelity_runs_no_sph_and_keeps_sph_keys_absent(tmp_path):
+    from landsurge.runner import run_scene
+
+    scene = load_scene(study_path("reservoir_landslide"), ["resolution.fidelity=screening"])
+    result = run_scene(scene, tmp_path / "s", progress=False, plots=False)
+    s = json.loads((tmp_path / "s" / "summary.json").read_text())
+    assert result.ok and s["fidelity"] == "screening" and s["n_steps"] == 0
+    assert s["screen_amplitude_max_m"] == pytest.approx(5.72, abs=0.01)
+    assert "max_wave_amplitude_m" not in s and "max_runup_m" not in s
+    assert (tmp_path / "s" / "screening.json").is_file()
