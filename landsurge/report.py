@@ -507,13 +507,17 @@ def _title_page(case):
         screening_only = case.scene.resolution.fidelity == "screening"
         if not screening_only:
             y = _paragraphs(fig, 0.05, y - 0.025, [_resolution_line(case)], fontsize=10, width=0.9)
-        y = _paragraphs(fig, 0.05, y - 0.01, accuracy_lines(case.scene, s), fontsize=8.5, width=0.9,
+        y = _paragraphs(fig, 0.05, y - 0.01, accuracy_lines(case.scene, s), fontsize=8, width=0.9,
                         color="#333333")
         warnings = _warnings(case)
-        fig.text(0.05, y - 0.015, "Warnings" if warnings else "Warnings: none", fontsize=12, weight="bold",
+        fig.text(0.05, y - 0.012, "Warnings" if warnings else "Warnings: none", fontsize=12, weight="bold",
                  va="top", color="#b00020" if warnings else "#1a7f37")
         if warnings:
-            _paragraphs(fig, 0.06, y - 0.05, warnings, fontsize=10, width=0.88, color="#b00020", bullet="• ")
+            # the warnings must fit above the footer: smaller type when there are many
+            lines = sum(len(_wrap(w, 0.88, 10.0)) for w in warnings)
+            room = (y - 0.045 - 0.07) / (10.0 * 1.45 / 72.0 / PAGE[1])
+            size = 10.0 if lines <= room else max(6.5, 10.0 * room / max(lines, 1))
+            _paragraphs(fig, 0.06, y - 0.045, warnings, fontsize=size, width=0.88, color="#b00020", bullet="• ")
     return draw
 
 
