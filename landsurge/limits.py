@@ -39,9 +39,9 @@ VALLEY_BYTES_PER_PARTICLE = 740.0
 # frames.npz concatenates them, so they are held twice while it is written
 FRAME_BYTES_PER_PARTICLE = 2.0 * 13.0
 # the process before it builds particles (measured 205-240 MB), plus the solver's first compilation when the
-# on-disk cache is cold (a fresh install; measured +120 MB of peak RSS: a 130,000-particle tank run peaked at
-# 393 MB cold and 274 MB warm)
-COMPILE_BYTES = 150.0e6
+# on-disk cache is cold (a fresh install): a 130,000-particle tank run peaked at 274 MB warm, 393 MB with an
+# empty cache, and 506 MB in the test suite of a fresh clone (+120 to +232 MB)
+COMPILE_BYTES = 300.0e6
 BASE_BYTES = 260.0e6 + COMPILE_BYTES
 # a run may use this fraction of the memory available when it is loaded (the rest: plots, the report,
 # the operating system and whatever else starts meanwhile)
