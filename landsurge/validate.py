@@ -43,7 +43,7 @@ def study_path(name: str) -> Path:
     if local.is_file():
         return local
     from importlib import resources
-    return Path(str(resources.files("landsurge") / "studies" / f"{name}.yaml"))
+    return Path(str(resources.files("landsurge.studies") / f"{name}.yaml"))
 
 
 # ----------------------------------------------------------------------------- dam break (Zhou / Buchner)

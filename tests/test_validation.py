@@ -127,3 +127,14 @@ def test_seed_preset_runs_and_reports(tmp_path_factory, study, dx):
     assert np.isfinite(frame.drop(columns=["time_s"]).to_numpy()).all()
     measures = measures_for(study, out)
     assert len(measures) >= 4
+
+
+def test_shipped_studies_are_package_resources():
+    """The studies are installed with the package (landsurge.studies), so validate and bench find them without a
+    checkout: every study the validation and the benchmark use is a resource of the installed package."""
+    from importlib import resources
+
+    folder = resources.files("landsurge.studies")
+    for name in ("dam_break_zhou", "dam_break_martin_moyce", "still_tank", "reservoir_landslide", "wedge_slide"):
+        assert (folder / f"{name}.yaml").is_file(), name
+    assert (folder / "slope_profile_study.xlsx").is_file()
