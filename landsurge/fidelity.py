@@ -146,16 +146,6 @@ def expected_errors(kind: str, level: float, slide_mode: Optional[str] = None) -
     return out
 
 
-def reference_cost(kind: str, level: float) -> Optional[dict]:
-    """Measured run time of the reference study at the nearest level (and its particles, steps)."""
-    data = reference_data(kind)
-    if data is None:
-        return None
-    row = min(data["levels"], key=lambda r: abs(math.log(r["level"] / level)))
-    return {"level": row["level"], "run_time_s": row["run_time_s"], "n_fluid_particles": row["n_fluid_particles"],
-            "n_steps": row["n_steps"], "study": data["scene"], "machine": data.get("machine", "")}
-
-
 def level_for_target(kind: str, target: float, measure: Optional[str] = None) -> dict:
     """The coarsest measured level of the reference study whose |relative error| meets ``target`` in
     ``measure`` (default: every measure).  Raises FidelityError with the best value reached otherwise."""
@@ -184,14 +174,6 @@ def level_for_target(kind: str, target: float, measure: Optional[str] = None) ->
     raise FidelityError(f"--target-error {target:g}: the convergence study of {data['scene']} does not meet "
                         f"{100 * target:.3g} % in {', '.join(use)}; {reached}. Ask for a larger error, or run "
                         f"`landsurge convergence` on this scene with finer levels")
-
-
-def describe(kind: str, level: float, depth_m: float, thickness_m: Optional[float], dx_m: float) -> dict:
-    """What a report prints about a run's resolution: its level and preset, H/dx and T/dx, and the expected
-    error of each measure."""
-    return {"level": level, "preset": preset_for_level(level), "dx_m": dx_m, "depth_over_dx": depth_m / dx_m,
-            "thickness_over_dx": None if thickness_m is None else thickness_m / dx_m,
-            "expected_errors": expected_errors(kind, level), "reference_cost": reference_cost(kind, level)}
 
 
 def format_error(entry: dict) -> str:

@@ -379,16 +379,12 @@ class ValleySimulation(Simulation):
         out["max_wave_height_m"] = max(found) if found else None
         out["wave_height_by_gauge_m"] = heights
         runup = np.asarray(columns["runup_m"], dtype=float)
-        ok = np.isfinite(runup)
+        # beyond an absorbing end the far bank is not modelled, so there is no run-up to report
+        ok = np.isfinite(runup) & (end is None)
         out["max_runup_m"] = float(runup[ok].max()) if ok.any() else None
         if end is not None:
-            # the far bank lies beyond the absorbing end: it is not modelled, so there is no run-up to report
-            runup[:] = np.nan
-            ok[:] = False
-            out["max_runup_m"] = None
-            out["far_bank_modelled"] = False
-            out["absorbing_end_x_m"] = end.x_m
-            out["damping_zone_start_x_m"] = end.x_m - end.damping_length_m
+            out.update(far_bank_modelled=False, absorbing_end_x_m=end.x_m,
+                       damping_zone_start_x_m=end.x_m - end.damping_length_m)
         out["time_of_max_runup_s"] = float(np.asarray(columns["time_s"])[ok][np.argmax(runup[ok])]) if ok.any() else None
         return out
 
