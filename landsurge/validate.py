@@ -204,5 +204,8 @@ def validation_markdown(table: pd.DataFrame, out_dir: Path) -> str:
     for r in table.to_dict("records"):
         lines.append(f"| {r['preset']} | {r['study']} | {r['measure']} | {r['value']:.4g} | {r['experiment']:.4g} | "
                      f"{r['error']:+.3g} | {r['tolerance']} | {'yes' if r['pass'] else 'NO'} |")
-    lines += ["", "Overlay plots: " + ", ".join(sorted(str(p.relative_to(out_dir)) for p in out_dir.glob("*/probe_*.png")))]
+    # only the folders of the runs in this table: a folder left by an earlier call with other presets is not listed
+    runs = sorted({f"{r['study']}_{r['preset']}" for r in table.to_dict("records")})
+    plots = [str(p.relative_to(out_dir)) for run in runs for p in sorted((out_dir / run).glob("probe_*.png"))]
+    lines += ["", "Overlay plots: " + ", ".join(plots)]
     return "\n".join(lines) + "\n"

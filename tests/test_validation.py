@@ -6,6 +6,7 @@ the seed preset) are excluded by default: ``pytest -m validation``.
 """
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from conftest import STUDIES
@@ -156,3 +157,17 @@ def test_term_costs_table_accounts_for_every_particle():
         assert row.ns_per_fluid_particle_step == pytest.approx(step_ns / row.fluid_particles)
         assert row.ns_per_wet_particle_step == pytest.approx(step_ns / (n - row.dry_wall_particles))
     assert table["fluid_particles"].between(380, 420).all()
+
+
+def test_validation_report_lists_only_the_plots_of_its_own_runs(tmp_path):
+    """A folder left in the report folder by an earlier call with another preset is not listed as this
+    report's evidence."""
+    from landsurge.validate import validation_markdown
+
+    for run in ("still_tank_default", "still_tank_seed"):
+        (tmp_path / run).mkdir()
+        (tmp_path / run / "probe_bottom.png").write_bytes(b"")
+    table = pd.DataFrame([{"preset": "default", "study": "still_tank", "measure": "status", "value": 1.0,
+                           "experiment": 1.0, "error": 0.0, "tolerance": "ok", "pass": True}])
+    text = validation_markdown(table, tmp_path)
+    assert "still_tank_default/probe_bottom.png" in text and "seed" not in text
