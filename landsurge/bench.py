@@ -81,7 +81,7 @@ TERM_CASES = [
     ("dam break, default", "dam_break_zhou", []),
     ("dam break, no viscosity", "dam_break_zhou", ["solver.viscosity.name=none"]),
     ("dam break, no density diffusion", "dam_break_zhou", ["solver.density_diffusion.name=none"]),
-    ("dam break, antuono diffusion", "dam_break_zhou", ["solver.density_diffusion.name=antuono"]),
+    ("dam break, fourtakas diffusion", "dam_break_zhou", ["solver.density_diffusion.name=fourtakas"]),
     ("still tank, default", "still_tank", []),
 ]
 

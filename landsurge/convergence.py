@@ -4,7 +4,9 @@ The scene runs at ``levels`` particle spacings, each half the one before (dx_k =
 level the table gives particles, steps, run time and each result's value and error.  The error is taken
 against the experiment where there is one (the Zhou dam break: Buchner's P1 and the paper's front at
 0.5 s; Martin & Moyce's Table 2), otherwise against the Richardson extrapolation of the three finest levels
-where the results converge monotonically with a plausible order (0.5-4), otherwise against the finest level.  The observed order of each
+where the results converge monotonically with a plausible order (0.5-4), otherwise against the finest level,
+whose own error is then bounded by its last change (and a coarser level's by its difference from the finest
+level plus that bound: the ``*_error_bound`` columns, which the presets quote).  The observed order of each
 result is p = ln(|f_(k-1) - f_(k-2)| / |f_k - f_(k-1)|) / ln 2 for each consecutive triple (Roache 1998,
 "Verification and Validation in Computational Science and Engineering", eqs. 5.4.1 and 5.4.3; Richardson
 1911): f_exact ~ f_k + (f_k - f_(k-1)) / (2^p - 1).
@@ -154,11 +156,18 @@ def analyse(levels: list[dict], measures: list[ConvergenceMeasure]) -> tuple[lis
                 lv[f"{m.key}_error"] = v   # a deviation from the experiment is its own error
             else:
                 lv[f"{m.key}_error"] = (v - ref) / abs(ref) if ref else math.nan
-        # with the finest level as reference, its own error is unknown: bound it by the last change
+        # with the finest level as reference, its own error is unknown: bound it by the last change; every
+        # coarser level's error is then at most its difference from the finest level plus that bound (the
+        # triangle inequality), which for a first-order convergence is the true error to leading order
         if kind == "finest" and len(done) >= 2:
             last, prev = vals[-1], vals[-2]
             if math.isfinite(last) and math.isfinite(prev) and last:
-                done[-1][f"{m.key}_error_bound"] = abs(last - prev) / abs(last)
+                bound = abs(last - prev) / abs(last)
+                done[-1][f"{m.key}_error_bound"] = bound
+                for lv in done[:-1]:
+                    err = lv[f"{m.key}_error"]
+                    if math.isfinite(err):
+                        lv[f"{m.key}_error_bound"] = abs(err) + bound
         orders = observed_orders(vals)
         if p is None and len(vals) >= 3:
             p = orders[-1]   # reported, though not used to extrapolate (outside TRUSTED_ORDER)
@@ -246,6 +255,7 @@ def run_convergence(scene_file, out_dir=None, *, levels=4, dx_coarse=None, overr
         row["preset"] = preset_for_level(row["level"]) or ""
     result = {"scene": base.name, "scene_file": str(scene_file), "kind": scene_kind(base), "overrides": list(overrides),
               "slide_mode": base.slide.mode if base.slide is not None else None,
+              "solver": base.solver.model_dump(mode="json"),
               "depth_m": depth, "thickness_m": thickness, "levels": rows, "measures": summaries,
               "machine": _machine(), "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
     write_outputs(out_dir, result)
@@ -267,7 +277,7 @@ def level_table(result: dict) -> pd.DataFrame:
             "n_steps", "run_time_s", "compile_time_s", "ns_per_particle_step", "max_density_error",
             "fluid_particles_inside_slide", "fluid_particles_below_ground", "threads", "status", "reused"]
     for k in keys:
-        cols += [k, f"{k}_error"]
+        cols += [k, f"{k}_error", f"{k}_error_bound"]
     frame = pd.DataFrame(result["levels"])
     for c in cols:
         if c not in frame:
@@ -327,7 +337,7 @@ def markdown(result: dict) -> str:
             bound = lv.get(f"{m['key']}_error_bound")
             e = f"{100 * err:+.1f} %" if err is not None and math.isfinite(err) else "-"
             if m["reference_kind"] == "finest" and bound is not None:
-                e = f"(< {100 * bound:.1f} %)"
+                e = f"(< {100 * bound:.2g} %)" if not err else f"{e} (< {100 * bound:.2g} %)"
             cells.append(f"{_fmt(lv.get(m['key']), 4)} / {e}")
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "| result | reference | observed order (finest triple) | orders by triple (coarse to fine) |",
@@ -337,7 +347,9 @@ def markdown(result: dict) -> str:
         lines.append(f"| {m['label']} | {ref} | {_fmt(m['observed_order'])} | "
                      f"{' '.join('-' if p is None else f'{p:.2f}' for p in m['orders_by_triple']) or '-'} |")
     lines += ["", "Errors are relative, (value - reference) / |reference|; '-' in an order: the differences change "
-              "sign or do not shrink (not in the asymptotic range)."]
+              "sign or do not shrink (not in the asymptotic range). Against the finest level, (< x %) is the bound "
+              "the presets quote: the finest level's last change, plus, for a coarser level, its difference from "
+              "the finest level."]
     return "\n".join(lines) + "\n"
 
 

@@ -104,12 +104,16 @@ def _flatten(d: dict, prefix: str = "") -> dict:
 def solver_differences(scene) -> list[str]:
     """The solver settings of ``scene`` that differ from those its expected errors were measured with (the
     reference convergence study's scene with its overrides), as "key (value, the study value)"; empty when
-    they are the same or no study is shipped for this kind of scene."""
+    they are the same or no study is shipped for this kind of scene.  The study's settings are those stored in
+    its convergence.json, so a change of the default preset after the study was run shows here too."""
     data = reference_data(scene_kind(scene))
     if data is None:
         return []
     mine = _flatten(scene.solver.model_dump(mode="json"))
-    theirs = _reference_solver(data["scene"], tuple(data.get("overrides") or ()))
+    if data.get("solver") is not None:      # the settings the study ran with, stored in its convergence.json
+        theirs = _flatten(data["solver"])
+    else:                                   # older files: the study scene as it loads today
+        theirs = _reference_solver(data["scene"], tuple(data.get("overrides") or ()))
     return [f"{key} ({mine.get(key)!r}, the study {theirs.get(key)!r})" for key in sorted(set(mine) | set(theirs))
             if mine.get(key) != theirs.get(key)]
 

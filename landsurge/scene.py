@@ -70,7 +70,7 @@ class WallConfig(Strict):
 
 
 class DiffusionConfig(Strict):
-    name: Literal["none", "molteni", "fourtakas", "antuono"] = "fourtakas"
+    name: Literal["none", "molteni", "fourtakas", "antuono"] = "antuono"
     delta: float = Field(0.1, ge=0.0, le=1.0)
 
 

@@ -58,6 +58,28 @@ def test_analyse_errors_against_experiment_richardson_and_finest():
     assert by_key["c"]["observed_order"] is None
     assert rows[2]["c_error"] == 0.0
     assert rows[2]["c_error_bound"] == pytest.approx(0.5 / 1.5)
+    # and a coarser level's by its difference from the finest plus that bound (the triangle inequality)
+    assert rows[1]["c_error"] == pytest.approx(0.5 / 1.5)
+    assert rows[1]["c_error_bound"] == pytest.approx(1.0 / 1.5)
+    assert rows[0]["c_error_bound"] == pytest.approx(1.0 / 1.5)
+    assert "a_error_bound" not in rows[0] and "b_error_bound" not in rows[0]
+
+
+def test_bound_against_the_finest_level_covers_a_first_order_error(monkeypatch):
+    """For f = 12 - 2 dx (first order) compared with the finest level (Richardson switched off, as for a
+    series whose order is not trusted), the bound of each level is at least its true error and within 30 % of
+    it: the finest level's last change estimates its own first-order error."""
+    import landsurge.convergence as conv
+
+    dxs = [1.0, 0.5, 0.25, 0.125]
+    levels = [{"status": "ok", "f": 12.0 - 2.0 * dx} for dx in dxs]
+    monkeypatch.setattr(conv, "richardson", lambda vals: (None, None))
+    rows, summaries = analyse(levels, [_measure("f")])
+    assert summaries[0]["reference_kind"] == "finest"
+    for row, dx in zip(rows, dxs):
+        true = 2.0 * dx / 12.0
+        assert row["f_error_bound"] >= true * (1 - 1e-12)
+        assert row["f_error_bound"] <= 1.3 * true
 
 
 # ----------------------------------------------------------------------------- the command on a small tank
@@ -174,9 +196,9 @@ def test_expected_errors_say_when_the_solver_differs_from_the_studys():
 
     for name in ("dam_break_zhou", "dam_break_martin_moyce", "still_tank", "reservoir_landslide", "wedge_slide"):
         assert solver_differences(load_scene(study_path(name))) == [], name
-    scene = load_scene(study_path("dam_break_zhou"), ["solver.density_diffusion.name=antuono",
+    scene = load_scene(study_path("dam_break_zhou"), ["solver.density_diffusion.name=fourtakas",
                                                       "solver.viscosity.alpha=0.05"])
-    assert solver_differences(scene) == ["density_diffusion.name ('antuono', the study 'fourtakas')",
+    assert solver_differences(scene) == ["density_diffusion.name ('fourtakas', the study 'antuono')",
                                          "viscosity.alpha (0.05, the study 0.01)"]
     lines = accuracy_lines(scene, {"run_time_s": 10.0})
     caution = [line for line in lines if line.startswith("Caution")]
@@ -184,3 +206,19 @@ def test_expected_errors_say_when_the_solver_differs_from_the_studys():
     # a valley of the user's own with the default c0 rule: its difference from the reservoir study is named
     valley = load_scene(study_path("reservoir_landslide"), ["solver.eos.sound_speed_coefficient=1000"])
     assert solver_differences(valley) == ["eos.sound_speed_coefficient (1000.0, the study 200.0)"]
+
+
+def test_solver_differences_compare_with_the_settings_the_study_ran_with(monkeypatch):
+    """The study's solver is read from its convergence.json, not re-derived from today's presets: a study run
+    with other defaults than today's is named as different even for the shipped scene itself."""
+    import copy
+
+    data = copy.deepcopy(fidelity.reference_data("tank"))
+    assert data["solver"]["density_diffusion"]["name"] == "antuono"
+    monkeypatch.setattr(fidelity, "reference_data", lambda kind: data)
+    scene = load_scene(study_path("dam_break_zhou"))
+    assert fidelity.solver_differences(scene) == []
+    data["solver"]["density_diffusion"]["name"] = "fourtakas"
+    data["solver"]["kernel"]["h_over_dx"] = 1.3
+    assert fidelity.solver_differences(scene) == ["density_diffusion.name ('antuono', the study 'fourtakas')",
+                                                  "kernel.h_over_dx (2.0, the study 1.3)"]

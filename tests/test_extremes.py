@@ -142,7 +142,7 @@ SCENES = {
     "light": lambda: basin("light", 0.4, density=600.0, t_end=2.0),
     "dense": lambda: basin("dense", 0.4, density=3000.0),
     "still_60s": lambda: still_tank(0.1, 60.0),
-    "still_60s_antuono": lambda: dict(still_tank(0.1, 60.0), solver={"density_diffusion": {"name": "antuono"}}),
+    "still_60s_fourtakas": lambda: dict(still_tank(0.1, 60.0), solver={"density_diffusion": {"name": "fourtakas"}}),
     "tank_at_limit": lambda: still_tank(0.25, 3.0),
     "wall_corner": wall_corner,
     "kink": kink,
@@ -236,10 +236,11 @@ def test_fast_blunt_block_keeps_water_out(case):
 
 
 @pytest.mark.xfail(strict=True, reason="a square front face at 110 m/s: the water thrown up the face separates at "
-                   "its top corner at up to 2.9 x the slide's speed and the weakly-compressible water goes into tension "
-                   "there: max density error 0.067 at dx = 8 m with the raised c0 = 2,200 m/s (0.10 at 1,094 m/s, 0.037 "
-                   "at 3,460 m/s) and 0.14 at dx = 4 m (c0 = 2,000 m/s): it grows with resolution (a corner "
-                   "singularity), so no spacing meets 0.03; the tapered front of the same slide stays at 0.012")
+                   "its top corner at up to 3.2 x the slide's speed and the weakly-compressible water goes into tension "
+                   "there: max density error 0.099 at dx = 8 m with the raised c0 = 2,200 m/s (with the former "
+                   "fourtakas diffusion 0.067; 0.10 at 1,094 m/s, 0.037 at 3,460 m/s, and 0.14 at dx = 4 m with "
+                   "c0 = 2,000 m/s): it grows with resolution (a corner singularity), so no spacing meets 0.03; the "
+                   "tapered front of the same slide stays at 0.012")
 def test_fast_blunt_block_density(case):
     scene, s, out = case("lituya_block")
     assert s["max_density_error"] <= DENSITY_BOUND, s["max_density_error"]
@@ -342,26 +343,15 @@ def test_still_tank_60_s_stays_still(case):
     assert diag["energy_J_per_m"][last].mean() / diag["energy_J_per_m"][first].mean() - 1.0 < ENERGY_BOUND
 
 
-@pytest.mark.xfail(strict=True, reason="the still tank drifts: from the first to the last second of 60 s the "
-                   "water's centroid rises 2.9 mm (0.29 % of H, steadily 0.05 mm/s) and the bottom pressure goes from "
-                   "1.0047 to 1.0113 rho g H; the Fourtakas density diffusion (delta = 0.1) at the free surface does it "
-                   "(with density_diffusion none the centroid rises 0.08 mm while settling and then stays within "
-                   "0.01 mm over 10 s); the rate falls as dx^2 (0.0126 mm/s at H/dx = 20, order 2.0)")
 def test_still_tank_60_s_has_no_drift(case):
     """No trend: the centroid (from the potential energy, E = M g y_c to 0.1 %) moves less than 0.05 % of H and
-    the bottom pressure less than 0.2 % of rho g H between the first and the last second.
-
-    Why it fails (measured at H/dx = 10 over 30 s): in the settled state the surface layer holds a density
-    excess (rho - rho_H = 4e-5 rho0 against 2e-5 one layer down and < 5e-6 below: the truncated kernel of
-    the momentum sum). The diffusion moves density out of it (-2.8e-3 rho0/s) into the two to three layers
-    below, which, denser, push up into the surface layer: by 30 s the second layer has risen 14 mm and the
-    surface layer sunk 5 mm, while the volume sum m/rho stays constant to 2e-6. The rate is a discretization
-    error of second order: the centroid rises 0.0508 mm/s at H/dx = 10 and 0.0126 mm/s at H/dx = 20 (1 - 20 s).
-    Tried and rejected: no diffusion between pairs with a free-surface particle (div r < 1.5) turns the rise
-    into a sinking at 0.0085 mm/s; a cut-off at div r < 1.95 settles (0.0016 mm/s) but doubles the Zhou dam
-    break's density error (0.027 -> 0.067 at H/dx = 40); the hydrostatic term with the Tait slope at the pair's
-    density instead of rho0/c0^2 changes the rate by 10 % only (0.045 mm/s)."""
+    the bottom pressure less than 0.2 % of rho g H between the first and the last second. The default density
+    diffusion is the delta-SPH of Antuono et al. (2010), whose renormalized density gradients make the term
+    vanish for a linear density also where the free surface cuts the kernel (measured: the centroid 0.023 mm
+    lower and the bottom pressure 0.03 % higher in the last second than in the first; in between they swing by
+    up to 0.08 mm and 0.23 %)."""
     scene, s, out = case("still_60s")
+    assert scene.solver.density_diffusion.name == "antuono"
     rise, drift = still_drift(out)
     assert abs(rise) < 0.0005 and abs(drift) < 0.002, (rise, drift)
 
@@ -375,13 +365,26 @@ def still_drift(out):
     return rise, drift
 
 
-def test_still_tank_60_s_has_no_drift_with_antuono_diffusion(case):
-    """The same 60 s with the delta-SPH of Antuono et al. (2010), whose renormalized density gradients make the
-    term vanish for a linear density also at the free surface: no drift by the same measure (measured: the
-    centroid 0.023 mm lower and the bottom pressure 0.03 % higher in the last second than in the first; in
-    between they swing by up to 0.08 mm and 0.23 %), and still at the end."""
-    scene, s, out = case("still_60s_antuono")
-    assert scene.solver.density_diffusion.name == "antuono"
+@pytest.mark.xfail(strict=True, reason="with density_diffusion fourtakas the still tank drifts: from the first to "
+                   "the last second of 60 s the water's centroid rises 2.9 mm (0.29 % of H, steadily 0.05 mm/s) and "
+                   "the bottom pressure goes from 1.0047 to 1.0113 rho g H; the rate falls as dx^2 (0.0126 mm/s at "
+                   "H/dx = 20, order 2.0); the default antuono diffusion does not drift")
+def test_still_tank_60_s_has_no_drift_with_fourtakas_diffusion(case):
+    """The same 60 s and measure with the Fourtakas et al. (2019) diffusion, the default before 2026-12-13.
+
+    Why it fails (measured at H/dx = 10 over 30 s): in the settled state the surface layer holds a density
+    excess (rho - rho_H = 4e-5 rho0 against 2e-5 one layer down and < 5e-6 below: the truncated kernel of
+    the momentum sum). The diffusion moves density out of it (-2.8e-3 rho0/s) into the two to three layers
+    below, which, denser, push up into the surface layer: by 30 s the second layer has risen 14 mm and the
+    surface layer sunk 5 mm, while the volume sum m/rho stays constant to 2e-6. The rate is a discretization
+    error of second order: the centroid rises 0.0508 mm/s at H/dx = 10 and 0.0126 mm/s at H/dx = 20 (1 - 20 s).
+    With density_diffusion none the centroid rises 0.08 mm while settling and then stays within 0.01 mm.
+    Tried and rejected: no diffusion between pairs with a free-surface particle (div r < 1.5) turns the rise
+    into a sinking at 0.0085 mm/s; a cut-off at div r < 1.95 settles (0.0016 mm/s) but doubles the Zhou dam
+    break's density error (0.027 -> 0.067 at H/dx = 40); the hydrostatic term with the Tait slope at the pair's
+    density instead of rho0/c0^2 changes the rate by 10 % only (0.045 mm/s)."""
+    scene, s, out = case("still_60s_fourtakas")
+    assert scene.solver.density_diffusion.name == "fourtakas"
     check_clean(scene, s, out)
     assert s["final_max_speed_mps"] < 0.01 * math.sqrt(G * 1.0)
     rise, drift = still_drift(out)

@@ -12,7 +12,10 @@ eos: {gamma: 7.0, sound_speed_rule: paper, sound_speed_coefficient: 1000.0}
 # artificial-viscosity friction slows the Zhou front too much (P1 onset 2.70-3.0), free slip makes the
 # Martin & Moyce front run 11 % ahead; 0.25 meets both (README, Validation).
 walls: {name: adami, pressure_clamp: true, slip: no_slip, viscosity_factor: 0.25}
-density_diffusion: {name: fourtakas, delta: 0.1}
+# delta-SPH with renormalized density gradients (Antuono et al. 2010): the diffusion vanishes for any linear
+# density, also where the free surface cuts the kernel, so still water stays still for 60 s and more; the
+# Fourtakas term lifts a still tank's centroid by 0.05 mm/s at H/dx = 10 (README, Stability).
+density_diffusion: {name: antuono, delta: 0.1}
 density_reinit: {name: none, every_steps: 30}
 xsph: {epsilon: 0.0}
 free_surface: {threshold: 1.5, reset_density: false}
