@@ -376,7 +376,14 @@ def plot_convergence(result: dict, path: Path) -> None:
         ax.invert_xaxis()
         ax.set_xlabel("particle spacing dx (m)")
         ax.set_title(f"{m['label']} ({m['unit']})", fontsize=10)
-        ax.legend(fontsize=7)
+        # the legend away from the reference line: below the data when the reference lies above all of it
+        ref = m["reference"]
+        above = ref is not None and math.isfinite(ref) and m["reference_kind"] != "finest" and \
+            np.all(vals[np.isfinite(vals)] < ref)
+        if above:
+            lo, hi = ax.get_ylim()
+            ax.set_ylim(lo - 0.35 * (hi - lo), hi)   # room under the data for the legend
+        ax.legend(fontsize=7, loc="lower right" if above else "best")
         ax.grid(alpha=0.3)
     ax = axes[1, 0]
     for k, m in enumerate(ms):
