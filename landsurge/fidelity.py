@@ -19,7 +19,6 @@ a bound for every scene: a scene far from its reference should be checked with i
 """
 from __future__ import annotations
 
-import functools
 import json
 import math
 from importlib import resources
@@ -109,21 +108,11 @@ def solver_differences(scene) -> list[str]:
     data = reference_data(scene_kind(scene))
     if data is None:
         return []
-    mine = _flatten(scene.solver.model_dump(mode="json"))
-    if data.get("solver") is not None:      # the settings the study ran with, stored in its convergence.json
-        theirs = _flatten(data["solver"])
-    else:                                   # older files: the study scene as it loads today
-        theirs = _reference_solver(data["scene"], tuple(data.get("overrides") or ()))
+    if data.get("solver") is None:   # a study file without its settings cannot vouch for any run's solver
+        return ["all settings (the study's convergence.json does not record its solver)"]
+    mine, theirs = _flatten(scene.solver.model_dump(mode="json")), _flatten(data["solver"])
     return [f"{key} ({mine.get(key)!r}, the study {theirs.get(key)!r})" for key in sorted(set(mine) | set(theirs))
             if mine.get(key) != theirs.get(key)]
-
-
-@functools.lru_cache(maxsize=4)
-def _reference_solver(name: str, overrides: tuple) -> dict:
-    from .scene import load_scene
-    from .validate import study_path
-
-    return _flatten(load_scene(study_path(name), list(overrides)).solver.model_dump(mode="json"))
 
 
 def _interp_error(levels, errors, level) -> tuple[float, str]:

@@ -222,3 +222,7 @@ def test_solver_differences_compare_with_the_settings_the_study_ran_with(monkeyp
     data["solver"]["kernel"]["h_over_dx"] = 1.3
     assert fidelity.solver_differences(scene) == ["density_diffusion.name ('antuono', the study 'fourtakas')",
                                                   "kernel.h_over_dx (2.0, the study 1.3)"]
+    # a study file that does not record its solver vouches for no run's solver
+    del data["solver"]
+    assert fidelity.solver_differences(scene) == [
+        "all settings (the study's convergence.json does not record its solver)"]
