@@ -433,8 +433,9 @@ def _warnings(case):
                                                                              if when is not None else ""))
     err = _get(s, "max_density_error")
     if err is not None and err > DENSITY_ERROR_LIMIT:
-        out.append(f"Maximum density error {_pct(err)} exceeds {_pct(DENSITY_ERROR_LIMIT, 1)} "
-                   "(weakly compressible limit); refine or raise the sound speed")
+        detail = density_error_detail(s)
+        out.append(f"Maximum density error {_pct(err)}{' (' + detail + ')' if detail else ''} exceeds "
+                   f"{_pct(DENSITY_ERROR_LIMIT, 1)} (weakly compressible limit); refine or raise the sound speed")
     capped = s.get("dt_capped_steps") or 0
     if capped > 0:
         out.append(f"The requested time step was above the stable limit in {capped} of {s.get('n_steps', '?')} steps; "
@@ -521,12 +522,27 @@ def _title_page(case):
     return draw
 
 
+def density_error_detail(s) -> str:
+    """Where, when and how the largest density error arose, and the bulk error beside it: 'compression at
+    t = 0.76 s, x = 1.2 m, y = 0.4 m; 99 % of the water within 0.3 % at every output' ('' when not recorded)."""
+    parts = []
+    kind, when = s.get("max_density_error_kind"), _get(s, "max_density_error_time_s")
+    if kind is not None and when is not None:
+        parts.append(f"{kind} at t = {fmt(when, 's')}, x = {fmt(_get(s, 'max_density_error_x_m'), 'm')}, "
+                     f"y = {fmt(_get(s, 'max_density_error_y_m'), 'm')}")
+    p99 = _get(s, "density_error_p99_max")
+    if p99 is not None:
+        parts.append(f"99 % of the water within {_pct(p99)} at every output")
+    return "; ".join(parts)
+
+
 def _tank_key_rows(case):
     s = case.summary
     rows = [["Water particles", str(s.get("n_fluid_particles", "n/a")), f"{s.get('n_wall_particles', 'n/a')} "
              "wall particles"],
             ["Simulated time", fmt(_get(s, "simulated_time_s"), "s"), f"{s.get('n_steps', 'n/a')} time steps"],
-            ["Maximum density error", _pct(_get(s, "max_density_error")), "largest |rho/rho0 - 1|"],
+            ["Maximum density error", _pct(_get(s, "max_density_error")),
+             "largest |rho/rho0 - 1|" + (f": {density_error_detail(s)}" if density_error_detail(s) else "")],
             ["Energy rise", _pct(_get(s, "energy_rise")), "largest rise of the total energy over its start"],
             ["Final maximum speed", fmt(_get(s, "final_max_speed_mps"), "m/s"), ""]]
     ts = case.csv("timeseries.csv")
@@ -892,9 +908,12 @@ def _draw_diagnostics(diag, summary):
             ax.text(0.5, 0.6, "no water particle left the domain", transform=ax.transAxes, ha="center",
                     fontsize=9, color="#555555")
         ax = c.add_subplot(gs[1, 0])
-        ax.plot(t, diag["max_density_error"] * 100.0, color="tab:green", lw=1.0)
+        ax.plot(t, diag["max_density_error"] * 100.0, color="tab:green", lw=1.0, label="largest")
+        if "density_error_p99" in diag:
+            ax.plot(t, diag["density_error_p99"] * 100.0, color="tab:olive", lw=1.0, ls=":",
+                    label="99 % of the water within")
         ax.axhline(DENSITY_ERROR_LIMIT * 100.0, color="tab:red", ls="--", lw=0.8, label="1 %")
-        ax.set_ylabel("max |ρ/ρ0 − 1| (%)")
+        ax.set_ylabel("|ρ/ρ0 − 1| (%)")
         ax.set_title("Density error", fontsize=10, loc="left")
         ax.legend(loc="upper left")
         ax = c.add_subplot(gs[1, 1])
@@ -914,7 +933,8 @@ def _diagnostics_page(case, graphics, diag):
     def draw(fig):
         s = case.summary
         line = (f"{s.get('n_steps', 'n/a')} steps, dt {fmt(_get(s, 'dt_min_s'), 's')} to "
-                f"{fmt(_get(s, 'dt_max_s'), 's')}; maximum density error {_pct(_get(s, 'max_density_error'))}; "
+                f"{fmt(_get(s, 'dt_max_s'), 's')}; maximum density error {_pct(_get(s, 'max_density_error'))}"
+                f"{' (' + density_error_detail(s) + ')' if density_error_detail(s) else ''}; "
                 f"energy rise {_pct(_get(s, 'energy_rise'))}; water particles removed "
                 f"{s.get('fluid_particles_removed', 'n/a')}")
         if _get(s, "slide_energy_budget_error") is not None:

@@ -28,8 +28,11 @@ from .sph.scheme import build_scheme
 from .sph.solver import WaterSolver
 from .tank import build_tank_particles
 
-DIAGNOSTIC_COLUMNS = ("time_s", "dt_s", "step", "max_density_error", "energy_J_per_m", "max_speed_mps",
-                      "fluid_particles_removed")
+DIAGNOSTIC_COLUMNS = ("time_s", "dt_s", "step", "max_density_error", "density_error_p99", "energy_J_per_m",
+                      "max_speed_mps", "fluid_particles_removed")
+# the bulk density error: this percentile of abs(rho/rho0 - 1) over the water at an output time, beside the maximum
+# (which is often one particle hit in an impact)
+DENSITY_ERROR_PERCENTILE = 99.0
 # a pressure probe is wet when sum_f V_f W >= this (about 1 inside the fluid, 0.5 on a wall face)
 WET_KERNEL_SUM = 0.1
 
@@ -47,6 +50,8 @@ class RunResult:
 
 class Simulation:
     """Builds the particles and the scheme of a scene and runs them to the end time."""
+
+    density_error_p99_max: float | None = None  # the largest 99th percentile of the density error at an output
 
     def __init__(self, scene: Scene):
         self.scene = scene
@@ -164,11 +169,15 @@ class Simulation:
         self._append_diagnostics(diagnostics, energy)
 
     def _append_diagnostics(self, diagnostics, energy):
-        """One row of diagnostics.csv: time step, density error, energy, max speed, particles removed."""
+        """One row of diagnostics.csv: time step, density error (largest and 99th percentile over the water at this
+        time), energy, max speed, particles removed."""
         s = self.solver
-        rho = s.fields[L.F_RHO, s.kind == L.FLUID]
+        err = np.abs(s.fields[L.F_RHO, s.kind == L.FLUID] / self.params[L.P_RHO0] - 1.0)
+        p99 = float(np.percentile(err, DENSITY_ERROR_PERCENTILE)) if err.size else 0.0
+        self.density_error_p99_max = max(self.density_error_p99_max or 0.0, p99)
         for key, value in (("time_s", s.time_s), ("dt_s", s.dt_s), ("step", s.n_steps),
-                           ("max_density_error", float(np.max(np.abs(rho / self.params[L.P_RHO0] - 1.0))) if rho.size else 0.0),
+                           ("max_density_error", float(np.max(err)) if err.size else 0.0),
+                           ("density_error_p99", p99),
                            ("energy_J_per_m", energy), ("max_speed_mps", float(max_fluid_speed(s.fields, s.kind))),
                            ("fluid_particles_removed", s.n_removed)):
             diagnostics[key].append(value)
@@ -205,6 +214,8 @@ class Simulation:
             "fluid_particles_final": n_final,
             "fluid_particles_accounted": n_final + s.n_removed == self.n_fluid,
             "max_density_error": s.max_density_error,
+            **max_density_error_fields(s.max_density_error_where()),
+            "density_error_p99_max": self.density_error_p99_max,
             "energy_rise": rise,
             "energy_initial_J_per_m": e0,
             "energy_final_J_per_m": float(energy[-1]) if energy.size else None,
@@ -224,6 +235,14 @@ class Simulation:
             "git_revision": git_revision(),
             "finished_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         }
+
+
+def max_density_error_fields(where: dict) -> dict:
+    """Summary keys of where and when the largest density error was reached (None before any step)."""
+    dev = where.get("deviation")
+    return {"max_density_error_time_s": where.get("time_s"), "max_density_error_x_m": where.get("x_m"),
+            "max_density_error_y_m": where.get("y_m"), "max_density_error_particle": where.get("particle"),
+            "max_density_error_kind": None if dev is None else ("compression" if dev > 0 else "tension")}
 
 
 def git_revision() -> str | None:

@@ -15,8 +15,9 @@ Every finished run is held to the same checks (:func:`check_clean`):
   the water's energy must not grow by more than that work: max_t [E(t) - E(0) - W(t)] <= 0.01 E(0) + 0.1 max W.
   The 1 % is the still-water bound; the 10 % of W is the tolerance of the work itself, computed from the SPH
   force on the slide's dummy particles, whose pressures are extrapolated from the water rather than integrated,
-  so the fluid-wall exchange is not exactly conservative (measured: up to 12 % of W for a slide two particles
-  thick, 0.05 % for a slide 15 particles thick).
+  so the fluid-wall exchange is not exactly conservative.  It is a coarse-resolution error (measured 2026-12-13 on
+  the thin-slide basin, 1 m of water: 17 % of W at dx = 0.1 m with the slide 2 dx thick, the case below, which
+  passes on the 0.01 E(0) term; 0.6 % at dx = 0.05 m; none at 0.033 m; a 0.4 m slide 4.8 % at 0.1 m, none at 0.05 m).
 
 Run with ``LANDSURGE_EXTREMES_RECORD=path.json`` to write every case's figures (README "Stability at the
 extremes" quotes them).

@@ -189,7 +189,8 @@ def test_water_force_on_a_slide_at_rest_is_hydrostatic(tmp_path):
     q_along, q_normal, _, _ = np.mean(forces, axis=0)
     loads = m.loads(m.dynamics.position_m)
     assert loads.submerged_area_m2 == pytest.approx(m.body.shape.area_m2, rel=1e-6)
-    # measured along / normal, mean over 0.4-0.6 s: dx = 0.05 m -11 % / -14 %, dx = 0.025 m -5.5 % / -7.3 %,
-    # dx = 0.0125 m -1.6 % / -5.6 % (this test's 0.25-0.5 s at 0.025 m: -5.5 %): converging from below
+    # measured along / normal, mean over 0.4-0.6 s (default preset, 2026-12-13): dx = 0.05 m -9.2 % / -6.9 %,
+    # dx = 0.025 m -4.3 % / -3.5 %, dx = 0.0125 m -1.0 % / -2.3 % (this test's 0.25-0.5 s at 0.025 m: -4.9 % / -3.3 %):
+    # converging from below
     assert q_along == pytest.approx(-loads.buoyancy_along_N, rel=0.08)
     assert q_normal == pytest.approx(-(loads.base_uplift_N - loads.buoyancy_normal_N), rel=0.10)

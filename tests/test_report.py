@@ -189,6 +189,8 @@ def test_warnings_on_the_title_page(valley_run, tmp_path):
     summary = json.loads((folder / "summary.json").read_text())
     summary.update(status="diverged at step 12", fluid_particles_inside_slide=3,
                    first_time_fluid_inside_slide_s=1.25, fluid_particles_below_ground=2, max_density_error=0.034,
+                   max_density_error_time_s=0.76, max_density_error_x_m=1.25, max_density_error_y_m=0.4,
+                   max_density_error_kind="compression", density_error_p99_max=0.0031,
                    time_of_max_runup_s=0.99 * summary["simulated_time_s"])
     (folder / "summary.json").write_text(json.dumps(summary))
     scene = json.loads((folder / "scene.json").read_text())
@@ -199,7 +201,10 @@ def test_warnings_on_the_title_page(valley_run, tmp_path):
     assert "Run status is not ok: diverged at step 12" in first
     assert "3 water particle(s) found inside the slide (first at t = 1.25 s)" in first
     assert "2 water particle(s) found below the ground" in first
-    assert "Maximum density error 3.4 % exceeds 1 %" in first
+    # where, when and how the largest density error arose, and the bulk error beside it
+    flat = " ".join(first.split())
+    assert ("Maximum density error 3.4 % (compression at t = 0.760 s, x = 1.25 m, y = 0.400 m; 99 % of the water "
+            "within 0.31 % at every output) exceeds 1 %") in flat
     assert "The maximum run-up occurs at t = " in first and "it may not have peaked" in first
 
 

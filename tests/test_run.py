@@ -38,9 +38,16 @@ def test_run_writes_results(tmp_path):
     for name in ("P1", "P2", "front"):
         assert (out / f"probe_{name}.png").stat().st_size > 10_000
     diag = pd.read_csv(out / "diagnostics.csv")
-    assert list(diag.columns) == ["time_s", "dt_s", "step", "max_density_error", "energy_J_per_m", "max_speed_mps",
-                                  "fluid_particles_removed"]
+    assert list(diag.columns) == ["time_s", "dt_s", "step", "max_density_error", "density_error_p99", "energy_J_per_m",
+                                  "max_speed_mps", "fluid_particles_removed"]
     assert len(diag) == len(frame) and diag["max_density_error"].max() <= summary["max_density_error"] + 1e-12
+    # the bulk error beside the largest, and where and when the largest was reached
+    assert np.all(diag["density_error_p99"] <= diag["max_density_error"] + 1e-15)
+    assert summary["density_error_p99_max"] == diag["density_error_p99"].max()
+    assert 0.0 < summary["max_density_error_time_s"] <= summary["simulated_time_s"]
+    assert summary["max_density_error_kind"] in ("compression", "tension")
+    assert 0.0 <= summary["max_density_error_x_m"] <= 3.22 and 0.0 <= summary["max_density_error_y_m"] <= 0.6
+    assert 0 <= summary["max_density_error_particle"] < summary["n_fluid_particles"] + summary["n_wall_particles"]
     assert diag["step"].iloc[-1] == summary["n_steps"]
     pvd = (out / "particles.pvd").read_text()
     assert pvd.count("<DataSet") == 4  # t = 0, 0.1, 0.2, 0.3
@@ -76,3 +83,24 @@ def test_requested_step_above_cfl_is_capped(tmp_path):
 
     first = PdfReader(str(out / "report.pdf")).pages[0].extract_text()
     assert "The requested time step was above the stable limit" in " ".join(first.split())
+
+
+def test_max_density_error_names_its_particle_time_and_place():
+    """Oracle: a still tank with one water particle compressed by 4 % (its neighbours at rest, hydrostatic): after
+    one step the run's largest density error is that particle's, at its place, at the first step's time."""
+    from landsurge.scene import load_scene
+    from landsurge.simulation import Simulation
+    from landsurge.sph import layout as L
+
+    sim = Simulation(load_scene(STUDIES / "still_tank.yaml", ["resolution.dx_m=0.05", "output.progress=false"]))
+    s = sim.solver
+    fluid = np.flatnonzero(s.kind == L.FLUID)
+    k = fluid[np.argmin(np.hypot(s.fields[L.F_X, fluid] - 1.0, s.fields[L.F_Y, fluid] - 0.5))]
+    pid, x, y = int(s.pid[k]), float(s.fields[L.F_X, k]), float(s.fields[L.F_Y, k])
+    s.fields[L.F_RHO, k] = 1.04 * sim.params[L.P_RHO0]
+    assert s.max_density_error_where() == {}
+    s.advance(np.inf, max_steps=1)
+    where = s.max_density_error_where()
+    assert where["particle"] == pid and where["time_s"] == s.time_s > 0.0
+    assert abs(where["x_m"] - x) < 0.01 * 0.05 and abs(where["y_m"] - y) < 0.01 * 0.05
+    assert where["deviation"] == s.max_density_error > 0.035  # compression, relaxed little in one step

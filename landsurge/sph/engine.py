@@ -38,7 +38,13 @@ S_STATUS_PARTICLE = 8
 S_DT_MIN = 9
 S_DT_MAX_SEEN = 10
 S_DRY_WALLS = 11  # dry wall particles in the last step (their SPH sums skipped)
-N_SCALARS = 12
+# where and when the largest density error of the run was reached: time, particle id, position, rho/rho0 - 1
+S_MAX_DENSITY_ERROR_TIME = 12
+S_MAX_DENSITY_ERROR_PARTICLE = 13
+S_MAX_DENSITY_ERROR_X = 14
+S_MAX_DENSITY_ERROR_Y = 15
+S_MAX_DENSITY_DEVIATION = 16
+N_SCALARS = 17
 
 
 @njit(cache=True)
@@ -108,7 +114,8 @@ def remove_outside(fields, kind, n_active, params, flags):
 
 @njit(cache=True, parallel=True)
 def check_fluid(fields, kind, n_active, rho0, flags, errors):
-    """Per-particle |rho/rho0 - 1| and a non-finite flag; returns (max density error, first bad particle or -1)."""
+    """Per-particle |rho/rho0 - 1| and a non-finite flag; returns (max density error, first bad particle or -1,
+    the particle with the max error or -1)."""
     for i in prange(n_active):
         flags[i] = 0
         errors[i] = 0.0
@@ -123,13 +130,15 @@ def check_fluid(fields, kind, n_active, rho0, flags, errors):
             else:
                 errors[i] = abs(rho / rho0 - 1.0)
     worst = 0.0
+    worst_i = -1
     bad = -1
     for i in range(n_active):
         if flags[i] != 0 and bad < 0:
             bad = i
         if errors[i] > worst:
             worst = errors[i]
-    return worst, bad
+            worst_i = i
+    return worst, bad, worst_i
 
 
 @njit(cache=True, parallel=True)
@@ -222,9 +231,14 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
         if dt > scalars[S_DT_MAX_SEEN]:
             scalars[S_DT_MAX_SEEN] = dt
         taken += 1
-        worst, bad = check_fluid(fields, kind, n_active, rho0, flags, work)
+        worst, bad, worst_i = check_fluid(fields, kind, n_active, rho0, flags, work)
         if worst > scalars[S_MAX_DENSITY_ERROR]:
             scalars[S_MAX_DENSITY_ERROR] = worst
+            scalars[S_MAX_DENSITY_ERROR_TIME] = scalars[S_TIME]
+            scalars[S_MAX_DENSITY_ERROR_PARTICLE] = pid[worst_i]
+            scalars[S_MAX_DENSITY_ERROR_X] = fields[F_X, worst_i]
+            scalars[S_MAX_DENSITY_ERROR_Y] = fields[F_Y, worst_i]
+            scalars[S_MAX_DENSITY_DEVIATION] = fields[F_RHO, worst_i] / rho0 - 1.0
         if bad >= 0:
             scalars[S_STATUS] = STATUS_NONFINITE
             scalars[S_STATUS_PARTICLE] = pid[bad]

@@ -12,7 +12,11 @@ import numpy as np
 
 from . import layout as L
 from .cells import sort_by_cell
-from .engine import N_SCALARS, S_DT, S_MAX_DENSITY_ERROR, S_REMOVED, S_STATUS, S_STATUS_PARTICLE, S_STEP, S_TIME
+from .engine import (
+    N_SCALARS, S_DT, S_MAX_DENSITY_DEVIATION, S_MAX_DENSITY_ERROR, S_MAX_DENSITY_ERROR_PARTICLE,
+    S_MAX_DENSITY_ERROR_TIME, S_MAX_DENSITY_ERROR_X, S_MAX_DENSITY_ERROR_Y, S_REMOVED, S_STATUS, S_STATUS_PARTICLE,
+    S_STEP, S_TIME,
+)
 from .engine import body_forces, run_steps
 from .rates import evaluate
 
@@ -124,6 +128,16 @@ class WaterSolver:
     @property
     def max_density_error(self) -> float:
         return float(self.scalars[S_MAX_DENSITY_ERROR])
+
+    def max_density_error_where(self) -> dict:
+        """Where and when the run's largest density error was reached (after the step that reached it): time,
+        particle id, position and rho/rho0 - 1 (> 0 compression, < 0 tension); empty before any step."""
+        if self.scalars[S_MAX_DENSITY_ERROR] <= 0.0:
+            return {}
+        sc = self.scalars
+        return {"time_s": float(sc[S_MAX_DENSITY_ERROR_TIME]), "particle": int(sc[S_MAX_DENSITY_ERROR_PARTICLE]),
+                "x_m": float(sc[S_MAX_DENSITY_ERROR_X]), "y_m": float(sc[S_MAX_DENSITY_ERROR_Y]),
+                "deviation": float(sc[S_MAX_DENSITY_DEVIATION])}
 
     @property
     def status_code(self) -> int:
