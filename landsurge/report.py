@@ -47,7 +47,11 @@ SLIDE_COLOR = "#8c510a"
 GROUND_FILL = "#c8b89a"
 GROUND_LINE = "#6b5a3e"
 SNAPSHOTS_PER_PAGE = 3
-DENSITY_ERROR_LIMIT = 0.01
+# density-error warnings: the largest |rho/rho0 - 1| of a run above the bound the default preset is validated to
+# (README "Validation"), or the bulk (99th percentile over the water at an output) above the weakly compressible
+# design target of 1 % (c0 >= 10 x the fastest flow, Monaghan 1994); a lone impact spike above 1 % is neither
+DENSITY_ERROR_LIMIT = 0.03
+DENSITY_ERROR_BULK_LIMIT = 0.01
 
 
 # ----------------------------------------------------------------------------- numbers
@@ -435,7 +439,14 @@ def _warnings(case):
     if err is not None and err > DENSITY_ERROR_LIMIT:
         detail = density_error_detail(s)
         out.append(f"Maximum density error {_pct(err)}{' (' + detail + ')' if detail else ''} exceeds "
-                   f"{_pct(DENSITY_ERROR_LIMIT, 1)} (weakly compressible limit); refine or raise the sound speed")
+                   f"{_pct(DENSITY_ERROR_LIMIT, 1)} (the bound the default preset is validated to); raise the sound "
+                   "speed (solver.eos.sound_speed_coefficient): a finer spacing resolves impacts more sharply and "
+                   "does not lower it")
+    bulk = _get(s, "density_error_p99_max")
+    if bulk is not None and bulk > DENSITY_ERROR_BULK_LIMIT:
+        out.append(f"1 % of the water is compressed or stretched by more than {_pct(bulk)} at some output, above the "
+                   f"{_pct(DENSITY_ERROR_BULK_LIMIT, 1)} of weakly compressible water (sound speed >= 10 x the "
+                   "fastest flow); raise the sound speed")
     capped = s.get("dt_capped_steps") or 0
     if capped > 0:
         out.append(f"The requested time step was above the stable limit in {capped} of {s.get('n_steps', '?')} steps; "
@@ -912,7 +923,10 @@ def _draw_diagnostics(diag, summary):
         if "density_error_p99" in diag:
             ax.plot(t, diag["density_error_p99"] * 100.0, color="tab:olive", lw=1.0, ls=":",
                     label="99 % of the water within")
-        ax.axhline(DENSITY_ERROR_LIMIT * 100.0, color="tab:red", ls="--", lw=0.8, label="1 %")
+        ax.axhline(DENSITY_ERROR_LIMIT * 100.0, color="tab:red", ls="--", lw=0.8,
+                   label=f"{_pct(DENSITY_ERROR_LIMIT, 1)} (largest)")
+        ax.axhline(DENSITY_ERROR_BULK_LIMIT * 100.0, color="tab:orange", ls="--", lw=0.8,
+                   label=f"{_pct(DENSITY_ERROR_BULK_LIMIT, 1)} (99 %)")
         ax.set_ylabel("|ρ/ρ0 − 1| (%)")
         ax.set_title("Density error", fontsize=10, loc="left")
         ax.legend(loc="upper left")

@@ -190,7 +190,7 @@ def test_warnings_on_the_title_page(valley_run, tmp_path):
     summary.update(status="diverged at step 12", fluid_particles_inside_slide=3,
                    first_time_fluid_inside_slide_s=1.25, fluid_particles_below_ground=2, max_density_error=0.034,
                    max_density_error_time_s=0.76, max_density_error_x_m=1.25, max_density_error_y_m=0.4,
-                   max_density_error_kind="compression", density_error_p99_max=0.0031,
+                   max_density_error_kind="compression", density_error_p99_max=0.012,
                    time_of_max_runup_s=0.99 * summary["simulated_time_s"])
     (folder / "summary.json").write_text(json.dumps(summary))
     scene = json.loads((folder / "scene.json").read_text())
@@ -204,7 +204,14 @@ def test_warnings_on_the_title_page(valley_run, tmp_path):
     # where, when and how the largest density error arose, and the bulk error beside it
     flat = " ".join(first.split())
     assert ("Maximum density error 3.4 % (compression at t = 0.760 s, x = 1.25 m, y = 0.400 m; 99 % of the water "
-            "within 0.31 % at every output) exceeds 1 %") in flat
+            "within 1.2 % at every output) exceeds 3 % (the bound the default preset is validated to)") in flat
+    assert "1 % of the water is compressed or stretched by more than 1.2 % at some output" in flat
+    # a lone impact spike above 1 % within the validated bound, with the bulk of the water below 1 %: no warning
+    summary.update(max_density_error=0.024, density_error_p99_max=0.003)
+    (folder / "summary.json").write_text(json.dumps(summary))
+    flat = " ".join(_texts(build_case_report(folder, animation=False))[0].split())
+    assert "Run status is not ok: diverged at step 12" in flat  # the other warnings stay
+    assert "exceeds 3 %" not in flat and "compressed or stretched" not in flat
     assert "The maximum run-up occurs at t = " in first and "it may not have peaked" in first
 
 

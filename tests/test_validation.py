@@ -2,7 +2,7 @@
 
 The CI set runs the default preset at the resolution the targets are stated for (dam breaks at
 H/dx = 40) and the still tank at H/dx = 20.  Runs marked ``validation`` (the still tank at H/dx = 40,
-the seed preset) are excluded by default: ``pytest -m validation``.
+the Zhou dam break at H/dx = 120, the seed preset) are excluded by default: ``pytest -m validation``.
 """
 
 import numpy as np
@@ -67,10 +67,43 @@ def test_zhou_dam_break_front_at_half_second(zhou):
 
 
 @pytest.mark.xfail(strict=True, reason="open target (issue 2): at H/dx = 40 the default preset's P1 mean over "
-                   "t sqrt(g/H) 3.3-5.2 is 0.41 rho g H against Buchner's 0.54 (-25 %); the tolerance is 15 %")
+                   "t sqrt(g/H) 3.3-5.2 is 0.413 rho g H against Buchner's 0.540 (-23 %); the tolerance is 15 %. "
+                   "It rises with resolution: -17 % at H/dx = 80, -10.6 % at H/dx = 120 "
+                   "(test_zhou_dam_break_targets_at_h_dx_120)")
 def test_zhou_dam_break_p1_plateau(zhou):
     m = zhou_measure(zhou, "P1 mean")
     assert abs(m.error) <= 0.15, report([m])
+
+
+@pytest.fixture(scope="module")
+def zhou_h120(tmp_path_factory):
+    """The Zhou dam break at H/dx = 120 (dx = 0.005 m, 28,800 water particles, 54,191 steps to 1.35 s, which covers
+    the plateau window to t sqrt(g/H) = 5.2): 36 min with both threads on this project's machine."""
+    return run(tmp_path_factory, "dam_break_zhou", ["resolution.dx_m=0.005", "time.t_end_s=1.35"])
+
+
+@pytest.mark.validation
+def test_zhou_dam_break_targets_at_h_dx_120(zhou_h120):
+    """All three Zhou targets at H/dx = 120, the same tolerances (measured 2026-12-13: P1 onset 2.604, plateau
+    0.482 rho g H = -10.6 %, front 2.754 m)."""
+    out, result = zhou_h120
+    assert result.summary["water_depth_over_dx"] >= 119.9
+    onset, plateau, front = (zhou_measure(zhou_h120, prefix) for prefix in ("P1 onset", "P1 mean", "front at"))
+    assert 2.35 <= onset.value <= 2.65, report([onset])
+    assert abs(plateau.error) <= 0.15, report([plateau])
+    assert abs(front.value - 2.70) <= 0.15, report([front])
+    s = result.summary
+    assert s["status"] == "ok" and s["fluid_particles_accounted"] and s["energy_rise"] <= 0.01
+
+
+@pytest.mark.validation
+@pytest.mark.xfail(strict=True, reason="at H/dx = 120 the largest density error is 0.042 (> 0.03): one particle in "
+                   "tension at the foot of the right wall as the front arrives (t = 0.607 s, x = 3.20 m, y = 0.008 m), "
+                   "with 99 % of the water within 0.11 % at every output")
+def test_zhou_dam_break_density_at_h_dx_120(zhou_h120):
+    s = zhou_h120[1].summary
+    assert s["max_density_error"] <= 0.03, (s["max_density_error"], s["max_density_error_time_s"],
+                                            s["max_density_error_x_m"], s["max_density_error_y_m"])
 
 
 def test_zhou_dam_break_health(zhou):
