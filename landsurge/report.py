@@ -437,8 +437,7 @@ def _warnings(case):
                                                                              if when is not None else ""))
     err = _get(s, "max_density_error")
     if err is not None and err > DENSITY_ERROR_LIMIT:
-        detail = density_error_detail(s)
-        out.append(f"Maximum density error {_pct(err)}{' (' + detail + ')' if detail else ''} exceeds "
+        out.append(f"Maximum density error {_pct(err)}{_bracketed(density_error_detail(s))} exceeds "
                    f"{_pct(DENSITY_ERROR_LIMIT, 1)} (the bound the default preset is validated to); raise the sound "
                    "speed (solver.eos.sound_speed_coefficient): a finer spacing resolves impacts more sharply and "
                    "does not lower it")
@@ -547,13 +546,17 @@ def density_error_detail(s) -> str:
     return "; ".join(parts)
 
 
+def _bracketed(text: str) -> str:
+    return f" ({text})" if text else ""
+
+
 def _tank_key_rows(case):
     s = case.summary
     rows = [["Water particles", str(s.get("n_fluid_particles", "n/a")), f"{s.get('n_wall_particles', 'n/a')} "
              "wall particles"],
             ["Simulated time", fmt(_get(s, "simulated_time_s"), "s"), f"{s.get('n_steps', 'n/a')} time steps"],
             ["Maximum density error", _pct(_get(s, "max_density_error")),
-             "largest |rho/rho0 - 1|" + (f": {density_error_detail(s)}" if density_error_detail(s) else "")],
+             ": ".join(filter(None, ["largest |rho/rho0 - 1|", density_error_detail(s)]))],
             ["Energy rise", _pct(_get(s, "energy_rise")), "largest rise of the total energy over its start"],
             ["Final maximum speed", fmt(_get(s, "final_max_speed_mps"), "m/s"), ""]]
     ts = case.csv("timeseries.csv")
@@ -948,7 +951,7 @@ def _diagnostics_page(case, graphics, diag):
         s = case.summary
         line = (f"{s.get('n_steps', 'n/a')} steps, dt {fmt(_get(s, 'dt_min_s'), 's')} to "
                 f"{fmt(_get(s, 'dt_max_s'), 's')}; maximum density error {_pct(_get(s, 'max_density_error'))}"
-                f"{' (' + density_error_detail(s) + ')' if density_error_detail(s) else ''}; "
+                f"{_bracketed(density_error_detail(s))}; "
                 f"energy rise {_pct(_get(s, 'energy_rise'))}; water particles removed "
                 f"{s.get('fluid_particles_removed', 'n/a')}")
         if _get(s, "slide_energy_budget_error") is not None:
