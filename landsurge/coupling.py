@@ -24,6 +24,7 @@ from .landslide.path import GroundPath
 from .landslide.prescribed import PrescribedDynamics, PrescribedMotion
 from .scene import Scene, slide_shape
 from .sph import layout as L
+from .sph.engine import S_PISTON_HELD_STEPS, S_PISTON_X, S_PISTON_X_HIGH, S_PISTON_X_LOW
 from .sph.scheme import build_scheme
 from .sph.solver import WaterSolver
 from .valley import build_valley_particles
@@ -156,6 +157,37 @@ def valley_sound_speed(scene: Scene, body: SlideBody | None, path: GroundPath) -
 class CoupledLandslide:
     """Water solver + slide body + its dynamics for a valley scene, advanced together step by step."""
 
+    def _set_up_piston(self, scene, end, p):
+        """The absorbing piston's parameters (engine.piston_velocity): the long-wave gain sqrt(g / d), eta from
+        the water within two spacings of the face, and its travel on the flat bed beyond x_m (half the damping
+        zone inwards, damping_length_m less its own thickness outwards, before the bed's closing fillet)."""
+        depth = scene.valley.water_level_m - scene.valley.end_bed_z_m
+        xs = p.x[p.body == L.PISTON_BODY]
+        face = float(xs.min()) - 0.5 * p.spacing
+        thickness = float(xs.max() - xs.min()) + p.spacing
+        self.params[L.P_PISTON_GAIN] = math.sqrt(scene.gravity_mps2 / depth)
+        # eta is measured from the water's own top at the face at the start (the lattice's top row, half a spacing
+        # under the still level), so that water at rest gives eta = 0 and the piston stays put
+        fluid_at_face = (p.kind == L.FLUID) & (p.x <= face) & (p.x >= face - 2.0 * p.spacing)
+        top = float(p.y[fluid_at_face].max()) if fluid_at_face.any() else scene.valley.water_level_m - 0.5 * p.spacing
+        self.params[L.P_PISTON_LEVEL] = top + 0.5 * p.spacing
+        self.params[L.P_PISTON_BAND] = 2.0 * p.spacing
+        self.params[L.P_PISTON_FACE_OFFSET] = 0.5 * p.spacing
+        self.params[L.P_PISTON_XMIN] = face - 0.5 * end.damping_length_m
+        self.params[L.P_PISTON_XMAX] = end.x_m + end.damping_length_m - thickness - p.spacing
+        sc = self.solver.scalars
+        sc[S_PISTON_X] = sc[S_PISTON_X_LOW] = sc[S_PISTON_X_HIGH] = face
+        self.piston_start_x_m = face
+
+    def piston_state(self) -> dict:
+        """Where the absorbing piston went: its face's travel from the start, inwards (negative) and outwards,
+        and the steps it was held at a travel limit."""
+        sc = self.solver.scalars
+        return {"piston_travel_in_m": float(sc[S_PISTON_X_LOW] - self.piston_start_x_m),
+                "piston_travel_out_m": float(sc[S_PISTON_X_HIGH] - self.piston_start_x_m),
+                "piston_final_x_m": float(sc[S_PISTON_X]),
+                "piston_held_steps": int(sc[S_PISTON_HELD_STEPS])}
+
     def __init__(self, scene: Scene):
         self.scene = scene
         self.dx = scene.resolution.dx_m
@@ -177,13 +209,15 @@ class CoupledLandslide:
             solver_config, dx=self.dx, spacing=p.spacing, rho0=scene.water.density_kgm3, c0=self.c0,
             gravity=scene.gravity_mps2, water_depth=scene.water_depth_m, domain=p.domain)
         end = scene.valley.absorbing_end
-        if end is not None:
+        if end is not None and end.damped:
             rate = end.damping_rate_per_s or 10.0 * math.sqrt(scene.gravity_mps2 * scene.water_depth_m) / \
                 end.damping_length_m
             self.params[L.P_DAMP_X0] = end.damping_start_x_m
             self.params[L.P_DAMP_X1] = end.x_m
             self.params[L.P_DAMP_RATE] = rate
         self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options)
+        if end is not None and end.active:
+            self._set_up_piston(scene, end, p)
         self.dynamics = None
         self.loads = None
         self.last_fluid_force = (0.0, 0.0, 0.0, 0.0)  # (Q_along, Q_normal, Fx, Fz) of the last step

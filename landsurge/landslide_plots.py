@@ -51,6 +51,12 @@ def _draw_valley(ax, scene, gx, gz):
     ax.fill_between(gx, gz, gz.min() - 0.05 * (gz.max() - gz.min() + 1e-9), color="#c8b89a", lw=0)
     ax.plot(gx, gz, color="#6b5a3e", lw=1.2)
     wet = gz < level
+    end = scene.valley.absorbing_end
+    if end is not None and end.active:  # the water ends at the piston's face; the bed beyond is its travel
+        wet &= gx <= end.x_m
+        z_end = scene.valley.end_bed_z_m
+        ax.plot([end.x_m, end.x_m], [z_end, max(gz.max(), level)], color="0.35", lw=3, solid_capstyle="butt")
+        ax.text(end.x_m, max(gz.max(), level), " absorbing piston", fontsize=7, color="0.35", ha="left", va="top")
     ax.fill_between(gx, gz, level, where=wet, color="#a9cbe8", alpha=0.5, lw=0)
     ax.axhline(level, color="#3b78b5", lw=0.6, ls="--")
 

@@ -450,6 +450,10 @@ def _warnings(case):
     if capped > 0:
         out.append(f"The requested time step was above the stable limit in {capped} of {s.get('n_steps', '?')} steps; "
                    f"those steps used the stable step (largest taken {fmt(_get(s, 'dt_max_s'), 's')})")
+    held = s.get("piston_held_steps") or 0
+    if held > 0:
+        out.append(f"The absorbing piston stood at a travel limit in {held} steps (a fixed wall there, which reflects): "
+                   "lengthen valley.absorbing_end.damping_length_m, the flat bed it runs on")
     removed = s.get("fluid_particles_removed") or 0
     if removed > 0:
         out.append(f"{removed} water particle(s) left the domain and were removed")
@@ -462,8 +466,10 @@ def _warnings(case):
                        f"of the run (t_end = {fmt(t_run, 's')}): it may not have peaked; run longer")
     if case.valley and case.scene.valley.absorbing_end is not None:
         e = case.scene.valley.absorbing_end
-        out.append(f"The valley is modelled only up to x = {fmt(e.x_m, 'm')} (absorbing end, damping from "
-                   f"x = {fmt(e.damping_start_x_m, 'm')}): the far bank and its run-up are not modelled")
+        how = (f"an absorbing piston{' and a damping zone' if e.damped else ''}, no results beyond "
+               f"x = {fmt(e.damping_start_x_m, 'm')}" if e.active else f"damping from x = {fmt(e.damping_start_x_m, 'm')}")
+        out.append(f"The valley is modelled only up to x = {fmt(e.x_m, 'm')} (absorbing end: {how}): the far bank and "
+                   "its run-up are not modelled")
     if case.valley and case.scene.slide is not None:
         if case.screening is None:
             out.append("Empirical screening not available (no screening.json in the result folder)")
@@ -581,9 +587,17 @@ def _input_rows(case):
                  ["Corner radius of the profile", fmt(v.corner_radius_m, "m")]]
         if v.absorbing_end is not None:
             e = v.absorbing_end
-            rows.append(["Absorbing end (the far part is not modelled)",
-                         f"end wall at x = {fmt(e.x_m, 'm')}, damping zone from x = {fmt(e.damping_start_x_m, 'm')}"
-                         f"; no run-up on the far bank"])
+            if e.active:
+                travel = ""
+                if s.get("piston_travel_in_m") is not None:
+                    travel = (f" (its face travelled {fmt(s['piston_travel_in_m'], 'm')} to "
+                              f"+{fmt(s['piston_travel_out_m'], 'm')})")
+                end_text = (f"absorbing piston at x = {fmt(e.x_m, 'm')}{travel}"
+                            + (f", damping zone from x = {fmt(e.damping_start_x_m, 'm')}" if e.damped else
+                               f", gauges and amplitude before x = {fmt(e.damping_start_x_m, 'm')}"))
+            else:
+                end_text = f"end wall at x = {fmt(e.x_m, 'm')}, damping zone from x = {fmt(e.damping_start_x_m, 'm')}"
+            rows.append(["Absorbing end (the far part is not modelled)", end_text + "; no run-up on the far bank"])
     if sc.tank is not None:
         rows += [["Tank length × height", f"{fmt(sc.tank.length_m, 'm')} × {fmt(sc.tank.height_m, 'm')}"
                   + (", open top" if sc.tank.open_top else ", closed")]]

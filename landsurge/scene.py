@@ -144,7 +144,18 @@ class AbsorbingEndConfig(Strict):
                                     "about one wavelength takes out half of the reflected wave, two "
                                     "wavelengths about three quarters")
     damping_rate_per_s: Optional[float] = Field(None, gt=0.0, le=1.0e4, description="largest velocity relaxation "
-                                                "rate at the end wall (default 10 sqrt(g H) / damping_length_m)")
+                                                "rate at the end wall (default 10 sqrt(g H) / damping_length_m; "
+                                                "with active: no damping unless given)")
+    active: bool = Field(False, description="the end wall moves as a piston with the long-wave velocity of the water "
+                         "against it, u = eta sqrt(g / d) (active absorption, Schaffer & Klopman 2000), on a flat "
+                         "bed that continues damping_length_m beyond x_m; it takes out the long waves that a damping "
+                         "zone shorter than two wavelengths lets through")
+
+    @property
+    def damped(self) -> bool:
+        """Whether the sponge layer is on: always for a fixed end wall; for a piston only with an explicit rate
+        (the piston alone absorbs better: README, "Model only what a scene needs")."""
+        return not self.active or self.damping_rate_per_s is not None
 
     @property
     def damping_start_x_m(self) -> float:
@@ -175,8 +186,24 @@ class ValleyConfig(Strict):
         out = [(x, z) for x, z in zip(xs, zs) if x < end.x_m]
         z_end = float(np.interp(end.x_m, xs, zs))
         out.append((float(end.x_m), z_end))
-        out.append((float(end.x_m), max(max(zs), z_end + 1e-9)))
+        x_wall = float(end.x_m)
+        if end.active:
+            # the piston starts at x_m and runs on a flat bed that continues damping_length_m beyond it and the
+            # corner radius more (the fillet of the closing corner), where a fixed wall closes the model (the
+            # water never reaches it: the piston stops at its travel limit)
+            x_wall = float(end.x_m + end.damping_length_m + self.corner_radius_m)
+            out.append((x_wall, z_end))
+        out.append((x_wall, max(max(zs), z_end + 1e-9)))
         return out
+
+    @property
+    def end_bed_z_m(self) -> float | None:
+        """Bed height at the absorbing end (x_m), None without one."""
+        import numpy as np
+
+        if self.absorbing_end is None:
+            return None
+        return float(np.interp(self.absorbing_end.x_m, [p[0] for p in self.profile_m], [p[1] for p in self.profile_m]))
 
 
 class PrescribedConfig(Strict):
@@ -529,6 +556,11 @@ def check_valley(scene: Scene, source: str) -> None:
             raise SceneError(f"{source}: field valley.absorbing_end: the damping zone [{end.damping_start_x_m:g}, "
                              f"{end.x_m:g}] m must lie inside the profile (allowed {xs_all[0]:g} < x_m - "
                              f"damping_length_m and x_m < {xs_all[-1]:g})")
+        if end.active and level - valley.end_bed_z_m < 4.0 * dx:
+            raise SceneError(f"{source}: field valley.absorbing_end.active: the water at x_m = {end.x_m:g} m is "
+                             f"{max(level - valley.end_bed_z_m, 0.0):g} m deep; an absorbing piston needs at least 4 "
+                             f"particle spacings of water against it (allowed: x_m where the bed lies below "
+                             f"{level - 4.0 * dx:g} m)")
         if end.damping_length_m < 10.0 * dx:
             raise SceneError(f"{source}: field valley.absorbing_end.damping_length_m: {end.damping_length_m:g} m is "
                              f"under 10 particle spacings; allowed >= {10.0 * dx:g} m (a shorter zone reflects)")

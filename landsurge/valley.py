@@ -15,7 +15,7 @@ from scipy.spatial import cKDTree
 
 from .landslide.body import SlideBody
 from .landslide.path import GroundPath
-from .sph.layout import FLUID, WALL
+from .sph.layout import FLUID, PISTON_BODY, WALL
 from .sph.scheme import Domain
 from .tank import ParticleSet, hydrostatic_density, lattice_block
 
@@ -203,8 +203,19 @@ def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | No
     ax, az = np.concatenate([lx, ux]), np.concatenate([lz, uz])
     dist = ground_signed_distance(path, ax, az, s)
     is_wall = (dist < 0.0) & (dist > -depth_walls)
-    wall = np.column_stack([ax[is_wall], az[is_wall]])
     water = (dist > 0.0) & (az < level)
+    end = scene.valley.absorbing_end
+    wall_body = np.zeros(int(is_wall.sum()), dtype=np.int64)
+    if end is not None and end.active:
+        # the absorbing piston (body PISTON_BODY): the lattice sites behind its face at x_m, above the flat bed
+        # that continues beyond it, as deep as the wall layers; the water lies in front of the face
+        z_end = scene.valley.end_bed_z_m
+        piston = (ax > end.x_m) & (ax < end.x_m + depth_walls) & (az > z_end) & ~is_wall
+        water &= ax < end.x_m
+        wall_body = np.concatenate([wall_body, np.full(int(piston.sum()), PISTON_BODY, dtype=np.int64)])
+        wall = np.column_stack([np.concatenate([ax[is_wall], ax[piston]]), np.concatenate([az[is_wall], az[piston]])])
+    else:
+        wall = np.column_stack([ax[is_wall], az[is_wall]])
     fx, fz = ax[water], az[water]
     slide_xi = slide_eta = np.zeros(0)
     sx = sz = np.zeros(0)
@@ -235,7 +246,7 @@ def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | No
         depth[n_f:] = np.maximum(level - y[n_f:], 0.0)
     rho = hydrostatic_density(depth, rho0, c0, solver.eos.gamma, g)
     mass = np.full(x.size, rho0 * volume)
-    bodies = np.concatenate([np.zeros(n_f + n_w, dtype=np.int64), np.ones(n_s, dtype=np.int64)])
+    bodies = np.concatenate([np.zeros(n_f, dtype=np.int64), wall_body, np.ones(n_s, dtype=np.int64)])
     margin = depth_walls + 4.0 * h
     zs = np.array([p[1] for p in profile])
     top = max(zs.max(), level) + 0.5 * (zs.max() - zmin) + 4.0 * h

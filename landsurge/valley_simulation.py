@@ -384,7 +384,9 @@ class ValleySimulation(Simulation):
         out["max_runup_m"] = float(runup[ok].max()) if ok.any() else None
         if end is not None:
             out.update(far_bank_modelled=False, absorbing_end_x_m=end.x_m,
-                       damping_zone_start_x_m=end.damping_start_x_m)
+                       damping_zone_start_x_m=end.damping_start_x_m, absorbing_end_active=end.active)
+            if end.active:
+                out.update(self.model.piston_state())
         out["time_of_max_runup_s"] = float(np.asarray(columns["time_s"])[ok][np.argmax(runup[ok])]) if ok.any() else None
         return out
 

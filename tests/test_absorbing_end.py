@@ -39,7 +39,8 @@ def _scene(end=None, **valley):
 def channel_runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("absorb")
     cases = {"long": None, "absorbing": {"x_m": 6.0, "damping_length_m": 2.5},
-             "wall": {"x_m": 6.0, "damping_length_m": 2.5, "damping_rate_per_s": 1e-6}}
+             "wall": {"x_m": 6.0, "damping_length_m": 2.5, "damping_rate_per_s": 1e-6},
+             "piston": {"x_m": 6.0, "damping_length_m": 2.5, "active": True}}
     out = {}
     for name, end in cases.items():
         result = run_scene(_scene(end), root / name, progress=False, plots=False)
@@ -60,6 +61,47 @@ def test_damping_zone_absorbs_the_reflection(channel_runs):
         damped = _late_rms(channel_runs["absorbing"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
         wall = _late_rms(channel_runs["wall"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
         assert damped < 0.7 * wall, (gauge, damped, wall)
+
+
+def test_absorbing_piston_takes_out_the_reflection(channel_runs):
+    """The end wall moving with the long-wave velocity of the water against it, u = eta sqrt(g/d) (active
+    absorption), with no damping zone: measured late RMS differences from the long channel 0.0042 / 0.0036 m,
+    against 0.0162 / 0.0133 m with the damping zone and 0.0278 / 0.0251 m with the bare wall (dx = 0.1 m)."""
+    ref = channel_runs["long"][1]
+    t = ref["time_s"].to_numpy()
+    for gauge in ("G1_m", "G2_m"):
+        piston = _late_rms(channel_runs["piston"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
+        damped = _late_rms(channel_runs["absorbing"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
+        wall = _late_rms(channel_runs["wall"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
+        assert piston < 0.35 * wall and piston < 0.5 * damped, (gauge, piston, damped, wall)
+    s = channel_runs["piston"][0]
+    assert s["status"] == "ok" and s["absorbing_end_active"] is True and s["piston_held_steps"] == 0
+    assert s["fluid_particles_inside_slide"] == 0 and s["fluid_particles_below_ground"] == 0
+    assert s["fluid_particles_removed"] == 0 and s["max_runup_m"] is None
+    # the wave pushed the piston out (measured 0.118 m) and it came back once the wave had passed (6.005 m)
+    assert 0.05 < s["piston_travel_out_m"] < 0.3 and s["piston_travel_in_m"] <= 0.0
+    assert abs(s["piston_final_x_m"] - 6.0) < 0.05
+    assert channel_runs["absorbing"][0]["absorbing_end_active"] is False
+
+
+def test_absorbing_piston_leaves_still_water_still(tmp_path):
+    """Still water against the piston for 10 s: it follows the water's settling by 0.025 m in (measured) and
+    the water stays still (max speed at the end 0.0038 m/s, the gauge within 4.3 mm)."""
+    d = yaml.safe_load(study_path("wedge_slide").read_text())
+    d.pop("slide")
+    d["valley"]["profile_m"] = [[0.0, 1.6], [1.6, 0.0], [12.0, 0.0], [14.0, 1.4]]
+    d["valley"]["absorbing_end"] = {"x_m": 6.0, "damping_length_m": 2.5, "active": True}
+    d["resolution"] = {"dx_m": 0.1}
+    d["time"] = {"t_end_s": 10.0, "output_interval_s": 0.1}
+    d["gauges"] = [{"name": "G1", "x_m": 2.5}]
+    d["output"] = {"snapshot_times_s": [], "animation_frames": 0, "progress": False}
+    scene = scene_from_dict(d, "still")
+    s = run_scene(scene, tmp_path / "still", progress=False, plots=False).summary
+    assert s["status"] == "ok" and s["piston_held_steps"] == 0
+    assert s["final_max_speed_mps"] < 0.01 * np.sqrt(9.81 * scene.water_depth_m)
+    assert -0.05 < s["piston_travel_in_m"] <= 0.0 and 0.0 <= s["piston_travel_out_m"] < 0.01
+    eta = pd.read_csv(tmp_path / "still" / "timeseries.csv")["G1_m"].to_numpy()
+    assert np.nanmax(np.abs(eta)) < 0.01
 
 
 def test_cut_valley_is_cheaper_and_says_the_far_bank_is_not_modelled(channel_runs):
@@ -89,6 +131,20 @@ def test_absorbing_end_refusals():
         d["valley"]["absorbing_end"] = {"x_m": 2.5, "damping_length_m": 1.5}
         d["gauges"] = []
         scene_from_dict(d, "channel")
+
+
+def test_absorbing_piston_refuses_shallow_water():
+    with pytest.raises(SceneError, match=r"absorbing_end.active: the water at x_m = 13.5 m is 0 m deep; an absorbing "
+                                         r"piston needs at least 4 particle spacings"):
+        _scene({"x_m": 13.5, "damping_length_m": 2.5, "active": True})
+
+
+def test_piston_model_profile_runs_on_a_flat_bed_beyond_the_end():
+    scene = _scene({"x_m": 6.0, "damping_length_m": 2.5, "active": True})
+    r = scene.valley.corner_radius_m  # the closing corner's fillet lies beyond the piston's travel
+    assert scene.valley.model_profile_m == [(0.0, 1.6), (1.6, 0.0), (6.0, 0.0), (8.5 + r, 0.0), (8.5 + r, 1.6)]
+    assert scene.valley.absorbing_end.damped is False
+    assert _scene({"x_m": 6.0, "damping_length_m": 2.5, "active": True, "damping_rate_per_s": 5.0}).valley.absorbing_end.damped
 
 
 def test_model_profile_is_cut_with_a_vertical_end_wall():

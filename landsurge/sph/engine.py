@@ -20,7 +20,8 @@ from .layout import (
     DIFF_ANTUONO, F_MASS, F_RHO, F_VX, F_VY, F_X, F_Y, FLUID, N_SORTED_FIELDS, N_SORTED_FIELDS_GRADIENTS, O_DIFFUSION,
     O_NCX, O_NCY, O_REINIT,
     O_REINIT_EVERY, O_VISCOSITY, P_C0, P_CELL, P_CFL, P_DT_FIXED, P_DT_MAX, P_H, P_NU, P_RHO0,
-    P_DAMP_RATE, P_DAMP_X0, P_DAMP_X1, P_XMAX, P_XMIN, P_YMAX, P_YMIN, R_AX, R_AY, R_VISC_DT, REINIT_NONE, REMOVED, STATUS_DENSITY,
+    P_DAMP_RATE, P_DAMP_X0, P_DAMP_X1, P_PISTON_BAND, P_PISTON_FACE_OFFSET, P_PISTON_GAIN, P_PISTON_LEVEL,
+    P_PISTON_XMAX, P_PISTON_XMIN, PISTON_BODY, WALL, P_XMAX, P_XMIN, P_YMAX, P_YMIN, R_AX, R_AY, R_VISC_DT, REINIT_NONE, REMOVED, STATUS_DENSITY,
     STATUS_DT_COLLAPSE, STATUS_NONFINITE, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL,
 )
 from .rates import evaluate, mark_dry_walls
@@ -44,7 +45,13 @@ S_MAX_DENSITY_ERROR_PARTICLE = 13
 S_MAX_DENSITY_ERROR_X = 14
 S_MAX_DENSITY_ERROR_Y = 15
 S_MAX_DENSITY_DEVIATION = 16
-N_SCALARS = 17
+# the absorbing piston: its face, velocity, the range its face travelled, steps it spent held at a travel limit
+S_PISTON_X = 17
+S_PISTON_U = 18
+S_PISTON_X_LOW = 19
+S_PISTON_X_HIGH = 20
+S_PISTON_HELD_STEPS = 21
+N_SCALARS = 22
 
 
 @njit(cache=True)
@@ -167,6 +174,46 @@ def damp_velocities(fields, kind, n_active, params, dt):
 
 
 @njit(cache=True)
+def piston_velocity(fields, kind, body, n_active, params, scalars):
+    """Active absorption by the valley's end wall (Schaffer & Klopman 2000, J. Waterw. Port Coastal Ocean Eng.
+    126, eq. 7 in its shallow-water form; the active wave absorption of DualSPHysics' piston, Altomare et al.
+    2017, Coast. Eng. 127): the wall moves with the velocity of a long progressive wave of the elevation eta
+    that meets it, u = eta sqrt(g / d), so the wave passes through the wall's face instead of reflecting.
+    eta is the highest fluid particle within P_PISTON_BAND in front of the face (its centre plus half a spacing,
+    less the still level); the face is the piston particles' smallest x less half a spacing.  Held at its
+    travel limits (the flat bed it runs on), where it stops moving outwards.  Sets the piston particles'
+    velocity for the next step (the integrator moves them with it)."""
+    face = 1e300
+    for i in range(n_active):
+        if kind[i] == WALL and body[i] == PISTON_BODY and fields[F_X, i] < face:
+            face = fields[F_X, i]
+    face -= params[P_PISTON_FACE_OFFSET]
+    band = params[P_PISTON_BAND]
+    top = -1e300
+    for i in range(n_active):
+        if kind[i] == FLUID:
+            x = fields[F_X, i]
+            if x <= face and x >= face - band and fields[F_Y, i] > top:
+                top = fields[F_Y, i]
+    u = 0.0
+    if top > -1e300:
+        u = params[P_PISTON_GAIN] * (top + params[P_PISTON_FACE_OFFSET] - params[P_PISTON_LEVEL])
+    if (face >= params[P_PISTON_XMAX] and u > 0.0) or (face <= params[P_PISTON_XMIN] and u < 0.0):
+        u = 0.0
+        scalars[S_PISTON_HELD_STEPS] += 1.0
+    for i in range(n_active):
+        if kind[i] == WALL and body[i] == PISTON_BODY:
+            fields[F_VX, i] = u
+            fields[F_VY, i] = 0.0
+    scalars[S_PISTON_X] = face
+    scalars[S_PISTON_U] = u
+    if face < scalars[S_PISTON_X_LOW]:
+        scalars[S_PISTON_X_LOW] = face
+    if face > scalars[S_PISTON_X_HIGH]:
+        scalars[S_PISTON_X_HIGH] = face
+
+
+@njit(cache=True)
 def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, flags,
               cell_start, cell_end, cell_fluid, order, params, options, scalars, t_stop, max_steps):
     """Advance until scalars[S_TIME] >= t_stop or ``max_steps`` steps; returns the number of steps taken.
@@ -219,6 +266,8 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
         corrector_stage(fields, kind, body, rates, n_active, dt, params, options)
         if params[P_DAMP_RATE] > 0.0:
             damp_velocities(fields, kind, n_active, params, dt)
+        if params[P_PISTON_GAIN] > 0.0:
+            piston_velocity(fields, kind, body, n_active, params, scalars)
         step = int(scalars[S_STEP]) + 1
         if options[O_REINIT] != REINIT_NONE and reinit_every > 0 and step % reinit_every == 0:
             reinitialise_density(fields, kind, n_active, cell_start, cell_end, params, options, rates, work)

@@ -89,7 +89,15 @@ P_CONTACT_R0 = 28  # > 0: fluid-wall contact repulsion acts within this distance
 P_DAMP_X0 = 29  # absorbing end: fluid velocities are relaxed between x0 and x1 at up to P_DAMP_RATE (1/s)
 P_DAMP_X1 = 30
 P_DAMP_RATE = 31  # 0: no damping zone
-N_PARAMS = 32
+# absorbing piston (the valley's active end wall, body PISTON_BODY): on when P_PISTON_GAIN > 0
+P_PISTON_GAIN = 32  # sqrt(g / d), d the still-water depth at the piston: u = gain * eta
+P_PISTON_LEVEL = 33  # still-water level
+P_PISTON_BAND = 34  # eta from the fluid within this distance in front of the face
+P_PISTON_XMIN = 35  # travel limits of the face
+P_PISTON_XMAX = 36
+P_PISTON_FACE_OFFSET = 37  # face = the piston particles' smallest x - this (half a spacing)
+N_PARAMS = 38
+PISTON_BODY = 2  # body id of the absorbing piston (the slide is body 1)
 
 # options: integer choices
 O_KERNEL = 0
