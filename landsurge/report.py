@@ -52,6 +52,7 @@ SNAPSHOTS_PER_PAGE = 3
 # design target of 1 % (c0 >= 10 x the fastest flow, Monaghan 1994); a lone impact spike above 1 % is neither
 DENSITY_ERROR_LIMIT = 0.03
 DENSITY_ERROR_BULK_LIMIT = 0.01
+DENSITY_ERROR_TARGET = 0.025  # what the sound-speed advice aims at: the bound with a margin
 
 
 # ----------------------------------------------------------------------------- numbers
@@ -421,6 +422,43 @@ def _key_rows(case):
 PEAK_AT_END_FRACTION = 0.05
 
 
+def _field_le(field):
+    """The upper bound (le) of a pydantic field, or None."""
+    for item in field.metadata:
+        if getattr(item, "le", None) is not None:
+            return float(item.le)
+    return None
+
+
+def sound_speed_advice(scene, summary, err) -> str:
+    """How far to raise the sound speed to bring a density error ``err`` to DENSITY_ERROR_TARGET, on the
+    first-order (water-hammer) scaling d rho / rho ~ v / c0, which the Zhou dam break's impacts followed or beat
+    (README, Validation).  Names the setting that gives it: the rule's coefficient (c0 = sqrt(k g H), so k
+    scales as c0^2) or the explicit c0."""
+    factor = err / DENSITY_ERROR_TARGET
+    c0 = _get(summary, "c0_mps")
+    text = f"raise the sound speed about {factor:.2f} times"
+    eos = scene.solver.eos
+    if c0:
+        target = factor * c0
+        text += f", to {fmt(target, 'm/s')}"
+        fields = type(eos).model_fields
+        c0_max = _field_le(fields["c0_mps"])
+        k_max = _field_le(fields["sound_speed_coefficient"])
+        if eos.sound_speed_rule == "explicit" and (c0_max is None or target <= c0_max):
+            text += f" (solver.eos.c0_mps = {target:.4g})"
+        elif eos.sound_speed_rule != "explicit":
+            rule = _get(summary, "c0_rule_mps") or c0
+            k = eos.sound_speed_coefficient * (target / rule) ** 2
+            text += f" (solver.eos.sound_speed_coefficient = {k:.0f}" + (
+                f", above the {k_max:g} a scene allows)" if k_max is not None and k > k_max else ")")
+        else:
+            text += f" (above the {c0_max:g} m/s that solver.eos.c0_mps allows)"
+    return (text + f", which takes {factor:.2f} times as long and should bring it to about "
+            f"{_pct(DENSITY_ERROR_TARGET)}: impact errors fell at least as 1/c0 in the Zhou validation (not always at a "
+            "sharp corner the water leaves: README, Stability); a finer spacing does not lower it")
+
+
 def _warnings(case):
     s, out = case.summary, []
     if s.get("status") != "ok":
@@ -438,9 +476,8 @@ def _warnings(case):
     err = _get(s, "max_density_error")
     if err is not None and err > DENSITY_ERROR_LIMIT:
         out.append(f"Maximum density error {_pct(err)}{_bracketed(density_error_detail(s))} exceeds "
-                   f"{_pct(DENSITY_ERROR_LIMIT, 1)} (the bound the default preset is validated to); raise the sound "
-                   "speed (solver.eos.sound_speed_coefficient): a finer spacing resolves impacts more sharply and "
-                   "does not lower it")
+                   f"{_pct(DENSITY_ERROR_LIMIT, 1)} (the bound the default preset is validated to); "
+                   + sound_speed_advice(case.scene, s, err))
     bulk = _get(s, "density_error_p99_max")
     if bulk is not None and bulk > DENSITY_ERROR_BULK_LIMIT:
         out.append(f"1 % of the water is compressed or stretched by more than {_pct(bulk)} at some output, above the "

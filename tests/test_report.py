@@ -1,5 +1,6 @@
 """PDF reports read as a reader would: pages, the numbers on them, pictures that show something."""
 import json
+import math
 import shutil
 import subprocess
 
@@ -11,7 +12,7 @@ from PIL import Image
 from pypdf import PdfReader
 
 from conftest import STUDIES
-from landsurge.report import build_batch_report, build_case_report, fmt, report_command
+from landsurge.report import build_batch_report, build_case_report, fmt, report_command, sound_speed_advice
 from landsurge.runner import run_scene
 from landsurge.scene import load_scene
 from landsurge.surface import free_surface_lines, height_profile
@@ -206,6 +207,13 @@ def test_warnings_on_the_title_page(valley_run, tmp_path):
     assert ("Maximum density error 3.4 % (compression at t = 0.760 s, x = 1.25 m, y = 0.400 m; 99 % of the water "
             "within 1.2 % at every output) exceeds 3 % (the bound the default preset is validated to)") in flat
     assert "1 % of the water is compressed or stretched by more than 1.2 % at some output" in flat
+    # the advice: c0 x 0.034 / 0.025 = 1.36 c0 (the first-order scaling), the rule's coefficient x 1.36^2
+    factor = 0.034 / 0.025
+    k = scene["solver"]["eos"]["sound_speed_coefficient"]
+    rule = summary.get("c0_rule_mps") or summary["c0_mps"]
+    assert f"raise the sound speed about {factor:.2f} times, to " in flat
+    assert f"(solver.eos.sound_speed_coefficient = {k * (factor * summary['c0_mps'] / rule) ** 2:.0f})" in flat
+    assert f"which takes {factor:.2f} times as long" in flat
     # a lone impact spike above 1 % within the validated bound, with the bulk of the water below 1 %: no warning
     summary.update(max_density_error=0.024, density_error_p99_max=0.003)
     (folder / "summary.json").write_text(json.dumps(summary))
@@ -213,6 +221,26 @@ def test_warnings_on_the_title_page(valley_run, tmp_path):
     assert "Run status is not ok: diverged at step 12" in flat  # the other warnings stay
     assert "exceeds 3 %" not in flat and "compressed or stretched" not in flat
     assert "The maximum run-up occurs at t = " in first and "it may not have peaked" in first
+
+
+def test_sound_speed_advice_names_a_setting_the_scene_accepts():
+    """c0 x err / 0.025 (the first-order scaling the Zhou impacts followed or beat), as the rule's coefficient (k
+    scales as c0^2, from the rule's c0 also where a slide raised it) or the explicit c0, and a target beyond what
+    a scene allows is said to be so instead of printed as a setting that would be refused."""
+    zhou = STUDIES / "dam_break_zhou.yaml"
+    # the default preset's Zhou run at H/dx = 120: 4.2 %; the advice, c0 x 1.68, is k = 2822 (k = 2000 measured 2.85 %)
+    text = sound_speed_advice(load_scene(zhou), {"c0_mps": 76.72}, 0.042)
+    assert text.startswith("raise the sound speed about 1.68 times, to 129 m/s "
+                           "(solver.eos.sound_speed_coefficient = 2822), which takes 1.68 times as long and should "
+                           "bring it to about 2.5 %")
+    # a slide scene whose c0 was raised above its rule: the coefficient that lifts the rule above the target
+    text = sound_speed_advice(load_scene(zhou), {"c0_mps": 200.0, "c0_rule_mps": 100.0}, 0.05)
+    assert "to 400 m/s (solver.eos.sound_speed_coefficient = 16000, above the 10000 a scene allows)" in text
+    explicit = ["solver.eos.sound_speed_rule=explicit", "solver.eos.c0_mps=1500"]
+    assert "to 1800 m/s (solver.eos.c0_mps = 1800)" in sound_speed_advice(load_scene(zhou, explicit),
+                                                                         {"c0_mps": 1500.0}, 0.03)
+    assert "(above the 2000 m/s that solver.eos.c0_mps allows)" in sound_speed_advice(load_scene(zhou, explicit),
+                                                                                     {"c0_mps": 1500.0}, 0.04)
 
 
 def test_tank_report_builds_from_its_own_files(tmp_path):

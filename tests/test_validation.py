@@ -97,13 +97,37 @@ def test_zhou_dam_break_targets_at_h_dx_120(zhou_h120):
 
 
 @pytest.mark.validation
-@pytest.mark.xfail(strict=True, reason="at H/dx = 120 the largest density error is 0.042 (> 0.03): one particle in "
-                   "tension at the foot of the right wall as the front arrives (t = 0.607 s, x = 3.20 m, y = 0.008 m), "
-                   "with 99 % of the water within 0.11 % at every output")
+@pytest.mark.xfail(strict=True, reason="at H/dx = 120 the default preset's largest density error is 0.042 (> 0.03): "
+                   "one particle in tension at the foot of the right wall as the front arrives (t = 0.607 s, x = 3.20 m, "
+                   "y = 0.008 m), with 99 % of the water within 0.11 % at every output; with c0 1.41 times higher it is "
+                   "0.0285 (test_zhou_dam_break_all_four_at_h_dx_120_with_c0_raised)")
 def test_zhou_dam_break_density_at_h_dx_120(zhou_h120):
     s = zhou_h120[1].summary
     assert s["max_density_error"] <= 0.03, (s["max_density_error"], s["max_density_error_time_s"],
                                             s["max_density_error_x_m"], s["max_density_error_y_m"])
+
+
+@pytest.fixture(scope="module")
+def zhou_h120_c2000(tmp_path_factory):
+    """The same run with c0 = sqrt(2000 g H), 1.41 times the default preset's: 75,336 steps, 57 min with both
+    threads on this project's machine."""
+    return run(tmp_path_factory, "dam_break_zhou", ["resolution.dx_m=0.005", "time.t_end_s=1.35",
+                                                    "solver.eos.sound_speed_coefficient=2000"])
+
+
+@pytest.mark.validation
+def test_zhou_dam_break_all_four_at_h_dx_120_with_c0_raised(zhou_h120_c2000):
+    """With the sound speed 1.41 times the default's the H/dx = 120 run meets the density bound too (measured
+    2026-12-13: P1 onset 2.612, plateau 0.471 rho g H = -12.7 %, front 2.743 m, density error 0.0285, the tension
+    at the foot of the right wall at t = 0.610 s, 0.042 with the default c0)."""
+    out, result = zhou_h120_c2000
+    s = result.summary
+    assert s["water_depth_over_dx"] >= 119.9 and s["c0_mps"] == pytest.approx(np.sqrt(2000 * 9.81 * 0.6))
+    onset, plateau, front = (zhou_measure(zhou_h120_c2000, prefix) for prefix in ("P1 onset", "P1 mean", "front at"))
+    assert 2.35 <= onset.value <= 2.65, report([onset])
+    assert abs(plateau.error) <= 0.15, report([plateau])
+    assert abs(front.value - 2.70) <= 0.15, report([front])
+    assert_healthy(s)
 
 
 def test_zhou_dam_break_health(zhou):
