@@ -176,15 +176,13 @@ class ValleyConfig(Strict):
     def model_profile_m(self) -> list[tuple[float, float]]:
         """The profile the SPH model is built on: cut at the absorbing end, where a vertical wall rises to the
         profile's highest point; the whole profile without one."""
-        import numpy as np
-
         end = self.absorbing_end
         if end is None:
             return [tuple(p) for p in self.profile_m]
         xs = [float(p[0]) for p in self.profile_m]
         zs = [float(p[1]) for p in self.profile_m]
         out = [(x, z) for x, z in zip(xs, zs) if x < end.x_m]
-        z_end = float(np.interp(end.x_m, xs, zs))
+        z_end = self.end_bed_z_m
         out.append((float(end.x_m), z_end))
         x_wall = float(end.x_m)
         if end.active:

@@ -205,17 +205,15 @@ def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | No
     is_wall = (dist < 0.0) & (dist > -depth_walls)
     water = (dist > 0.0) & (az < level)
     end = scene.valley.absorbing_end
-    wall_body = np.zeros(int(is_wall.sum()), dtype=np.int64)
+    piston = np.zeros_like(is_wall)
     if end is not None and end.active:
         # the absorbing piston (body PISTON_BODY): the lattice sites behind its face at x_m, above the flat bed
         # that continues beyond it, as deep as the wall layers; the water lies in front of the face
-        z_end = scene.valley.end_bed_z_m
-        piston = (ax > end.x_m) & (ax < end.x_m + depth_walls) & (az > z_end) & ~is_wall
+        piston = (ax > end.x_m) & (ax < end.x_m + depth_walls) & (az > scene.valley.end_bed_z_m) & ~is_wall
         water &= ax < end.x_m
-        wall_body = np.concatenate([wall_body, np.full(int(piston.sum()), PISTON_BODY, dtype=np.int64)])
-        wall = np.column_stack([np.concatenate([ax[is_wall], ax[piston]]), np.concatenate([az[is_wall], az[piston]])])
-    else:
-        wall = np.column_stack([ax[is_wall], az[is_wall]])
+    wall = np.column_stack([np.concatenate([ax[is_wall], ax[piston]]), np.concatenate([az[is_wall], az[piston]])])
+    wall_body = np.concatenate([np.zeros(int(is_wall.sum()), dtype=np.int64),
+                                np.full(int(piston.sum()), PISTON_BODY, dtype=np.int64)])
     fx, fz = ax[water], az[water]
     slide_xi = slide_eta = np.zeros(0)
     sx = sz = np.zeros(0)

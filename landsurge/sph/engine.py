@@ -45,13 +45,12 @@ S_MAX_DENSITY_ERROR_PARTICLE = 13
 S_MAX_DENSITY_ERROR_X = 14
 S_MAX_DENSITY_ERROR_Y = 15
 S_MAX_DENSITY_DEVIATION = 16
-# the absorbing piston: its face, velocity, the range its face travelled, steps it spent held at a travel limit
+# the absorbing piston: its face, the range its face travelled, steps it spent held at a travel limit
 S_PISTON_X = 17
-S_PISTON_U = 18
-S_PISTON_X_LOW = 19
-S_PISTON_X_HIGH = 20
-S_PISTON_HELD_STEPS = 21
-N_SCALARS = 22
+S_PISTON_X_LOW = 18
+S_PISTON_X_HIGH = 19
+S_PISTON_HELD_STEPS = 20
+N_SCALARS = 21
 
 
 @njit(cache=True)
@@ -206,7 +205,6 @@ def piston_velocity(fields, kind, body, n_active, params, scalars):
             fields[F_VX, i] = u
             fields[F_VY, i] = 0.0
     scalars[S_PISTON_X] = face
-    scalars[S_PISTON_U] = u
     if face < scalars[S_PISTON_X_LOW]:
         scalars[S_PISTON_X_LOW] = face
     if face > scalars[S_PISTON_X_HIGH]:
