@@ -35,9 +35,11 @@ def run_benchmark(sizes, steps=200, threads=None, overrides=()) -> pd.DataFrame:
         compile_s = solver.compile()
         # a few steps to let the flow start, then the timed steps
         solver.advance(math.inf, max_steps=10)
+        builds = solver.list_builds
         start = time.perf_counter()
         taken = solver.advance(math.inf, max_steps=steps)
         elapsed = time.perf_counter() - start
+        builds = solver.list_builds - builds
         total_particles = sim.n_fluid + sim.n_wall
         rows.append({
             "fluid_particles": sim.n_fluid,
@@ -51,6 +53,7 @@ def run_benchmark(sizes, steps=200, threads=None, overrides=()) -> pd.DataFrame:
             "time_per_step_ms": 1000.0 * elapsed / max(taken, 1),
             "time_per_step_per_particle_ns": 1e9 * elapsed / max(taken, 1) / total_particles,
             "bytes_per_particle": state_bytes(solver) / total_particles,
+            "list_builds_per_step": builds / max(taken, 1),
             "threads": numba.get_num_threads(),
         })
     return pd.DataFrame(rows)

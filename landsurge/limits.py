@@ -25,8 +25,10 @@ Measured on the project's machine (Linux x86-64, numpy float64), peak RSS of run
 * the process before the particles: 205-240 MB (imports, numba's cache, the first compilation).
 
 The solver arrays alone are (N_FIELDS + N_RATES + N_SORTED_FIELDS_GRADIENTS) float64 rows and 7 int64/float64
-vectors per particle: 368 bytes with the current layout (:func:`solver_bytes_per_particle`), 48 more than when
-the peaks above were measured (the density-gradient rows), which the prices below add.
+vectors per particle: 384 bytes with the current layout (:func:`solver_bytes_per_particle`), 64 more than when
+the peaks above were measured (the density-gradient rows and the neighbour lists' reference positions), which
+the prices below add; and the Verlet neighbour lists (:func:`list_bytes_per_particle`: int32 rows as wide as
+the solver makes them, 400 bytes at h/dx = 2, 208 at h/dx = 1.3), added at the scene's h/dx.
 """
 from __future__ import annotations
 
@@ -34,8 +36,8 @@ import math
 import os
 
 # peak-RSS bytes per particle of whole runs (see the module docstring), rounded up
-TANK_BYTES_PER_PARTICLE = 600.0  # 534 measured + 48 of gradient rows added since, rounded up
-VALLEY_BYTES_PER_PARTICLE = 760.0  # 703 + 48
+TANK_BYTES_PER_PARTICLE = 600.0  # 534 measured + 64 of rows added since, rounded up; without the lists
+VALLEY_BYTES_PER_PARTICLE = 770.0  # 703 + 64
 # an animation frame stores x, z (float32), speed (float16), kind (int8), body (int16) of each moving particle;
 # frames.npz concatenates them, so they are held twice while it is written
 FRAME_BYTES_PER_PARTICLE = 2.0 * 13.0
@@ -54,6 +56,15 @@ def solver_bytes_per_particle() -> int:
     from .sph import layout as L
 
     return 8 * (L.N_FIELDS + L.N_RATES + L.N_SORTED_FIELDS_GRADIENTS) + 8 * 7  # + kind, body, pid, 2 scratch, work, flags
+
+
+def list_bytes_per_particle(h_over_dx: float) -> float:
+    """Bytes per particle of the Verlet lists (int32 rows of the width ``WaterSolver.initial_list_width`` gives,
+    and two int32 counts)."""
+    from .sph.scheme import SKIN_OVER_H
+
+    width = int(1.3 * math.pi * ((2.0 + SKIN_OVER_H) * h_over_dx) ** 2) + 16
+    return 4.0 * width + 8.0
 
 
 def available_memory_bytes() -> float | None:
@@ -130,6 +141,7 @@ def estimate(scene, dx=None, path=None, terms=None) -> dict:
         frame_bytes = frames * FRAME_BYTES_PER_PARTICLE * (fluid + slide)
     else:
         per, frame_bytes = TANK_BYTES_PER_PARTICLE, 0.0
+    per += list_bytes_per_particle(scene.solver.kernel.h_over_dx)
     return {"dx_m": dx, "fluid": fluid, "walls": walls, "slide": slide, "particles": n,
             "bytes": BASE_BYTES + per * n + frame_bytes}
 

@@ -226,6 +226,7 @@ class Simulation:
             "dt_min_s": float(s.scalars[S_DT_MIN]),
             "dt_max_s": float(s.scalars[S_DT_MAX_SEEN]),
             "dt_capped_steps": int(s.scalars[S_DT_CAPPED_STEPS]),
+            "neighbour_list_builds": s.list_builds,
             "water_depth_over_dx": self.scene.water_depth_m / self.dx,
             "preset": self.scene.preset,
             "solver": self.scene.solver.model_dump(mode="json"),

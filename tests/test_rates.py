@@ -7,7 +7,7 @@ import pytest
 import naive
 from landsurge.scene import SolverConfig
 from landsurge.sph import layout as L
-from landsurge.sph.cells import sort_by_cell
+from landsurge.sph.cells import build_neighbour_list, sort_by_cell
 from landsurge.sph.corrections import reinitialise_density
 from landsurge.sph.kernels import KERNELS
 from landsurge.sph.rates import adami_wall_pressure, compute_pressure, compute_rates, evaluate
@@ -105,6 +105,23 @@ def sorted_state(fields, kind, body, params, options):
     return fields, kind, body, n_active, cell_start, cell_end
 
 
+def lists(fields, kind, n_active, cell_start, cell_end, params, options, width=None):
+    """The Verlet lists the solver's loops read (every pair within 2h + skin), built from the cells; dry walls
+    (F_DRY == 1) list nothing, as in the solver."""
+    n = kind.size
+    width = width or n
+    nbr = np.full((n, width), -1, dtype=np.int32)
+    n_fluid = np.zeros(n, dtype=np.int32)
+    n_wall = np.zeros(n, dtype=np.int32)
+    skip = np.where(fields[L.F_DRY] == 1.0, 1.0, 0.0)
+    largest = build_neighbour_list(fields[L.F_X], fields[L.F_Y], kind, skip, n_active,
+                                   2.0 * params[L.P_H] + params[L.P_SKIN], params[L.P_XMIN], params[L.P_YMIN],
+                                   params[L.P_CELL], options[L.O_NCX], options[L.O_NCY], options[L.O_CELL_REACH],
+                                   cell_start, cell_end, nbr, n_fluid, n_wall)
+    assert largest <= width
+    return nbr, n_fluid, n_wall
+
+
 def reference(fields, kind, n_active, ph, gradients=None):
     """``gradients``: the F_GRAD_RHO rows as they were before the evaluation (the last evaluation's; read by
     Antuono's diffusion only)."""
@@ -136,7 +153,7 @@ def run_case(solver, seed=0, **particle_kw):
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
     gradients = fields[L.F_GRAD_RHO_X:L.F_GRAD_RHO_Y + 1].copy()
     rates = np.full((L.N_RATES, kind.size), np.nan)
-    evaluate(fields, kind, n_active, cs, ce, params, options, rates)
+    evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
     p, rho, ref = reference(fields, kind, n_active, ph, gradients)
     if options[L.O_DIFFUSION] == L.DIFF_ANTUONO:  # the gradients are kept for the next evaluation
         np.testing.assert_array_equal(fields[L.F_GRAD_RHO_X:L.F_GRAD_RHO_Y + 1, :n_active],
@@ -201,7 +218,7 @@ def test_adami_wall_pressure_separately(clamp):
                                atol=1e-11 * ph.b_coeff)
     p_tait = f[L.F_P].copy()
     rho_before = f[L.F_RHO].copy()
-    adami_wall_pressure(fields, kind, n_active, cs, ce, params, options)
+    adami_wall_pressure(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options)[:2], params, options)
     k = kind[:n_active]
     p, rho = naive.adami_wall_state(f[L.F_X], f[L.F_Y], rho_before, p_tait, k, f[L.F_AXW], f[L.F_AYW], ph)
     np.testing.assert_allclose(fields[L.F_P, :n_active], p, rtol=1e-11, atol=1e-11 * np.max(np.abs(p)))
@@ -212,7 +229,7 @@ def test_adami_wall_pressure_separately(clamp):
     assert np.any(p[wall] == 0.0) and np.any(p[wall] > 0.0)  # deep walls have no fluid neighbour
     # compute_rates alone on the same state
     rates = np.full((L.N_RATES, kind.size), np.nan)
-    compute_rates(fields, kind, n_active, cs, ce, params, options, rates)
+    compute_rates(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
     ref = naive.rates_reference(f[L.F_X], f[L.F_Y], f[L.F_VX], f[L.F_VY], rho, f[L.F_MASS], p, k, ph)
     assert_rates_match(rates, ref, n_active, f"adami clamp={clamp}")
 
@@ -234,7 +251,7 @@ def test_hydrostatic_column_physics():
     fields[L.F_MASS] = fields[L.F_RHO] * DX * DX  # particle volumes dx^2
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
     rates = np.zeros((L.N_RATES, kind.size))
-    evaluate(fields, kind, n_active, cs, ce, params, options, rates)
+    evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
     k = kind[:n_active]
     x, y = fields[L.F_X, :n_active], fields[L.F_Y, :n_active]
     interior = (k == L.FLUID) & (x > 3 * h) & (x < 14 * DX - 3 * h) & (y > 3 * h) & (y < top - 3 * h)
@@ -269,8 +286,8 @@ def test_antuono_diffusion_vanishes_for_a_linear_density_also_at_the_surface(ker
         fields[L.F_RHO, fluid] = RHO0 * (1.0 + 0.004 * fields[L.F_X, fluid] / DX - 0.003 * fields[L.F_Y, fluid] / DX)
         fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
         rates = np.zeros((L.N_RATES, kind.size))
-        evaluate(fields, kind, n_active, cs, ce, params, options, rates)
-        evaluate(fields, kind, n_active, cs, ce, params, options, rates)
+        evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
+        evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
         k = kind[:n_active]
         fl = (k == L.FLUID) & (rates[L.R_NEIGHBOURS, :n_active] >= 3)
         if diffusion == "antuono":
@@ -296,13 +313,13 @@ def test_density_filters_match_reference(kernel, method, fs_reset):
     fields, kind, body = make_particles(2)
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
     rates = np.zeros((L.N_RATES, kind.size))
-    evaluate(fields, kind, n_active, cs, ce, params, options, rates)
+    evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
     f = fields[:, :n_active]
     k = kind[:n_active]
     rho_before = f[L.F_RHO].copy()
     want = naive.reinit_reference(f[L.F_X], f[L.F_Y], rho_before, f[L.F_MASS], k, rates[L.R_DIV_R, :n_active], ph)
     work = np.zeros(kind.size)
-    reinitialise_density(fields, kind, n_active, cs, ce, params, options, rates, work)
+    reinitialise_density(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options)[:2], params, options, rates, work)
     np.testing.assert_allclose(fields[L.F_RHO, :n_active], want, rtol=1e-11)
     np.testing.assert_array_equal(fields[L.F_RHO, :n_active][k != L.FLUID], rho_before[k != L.FLUID])
     if method != "none":
@@ -327,7 +344,7 @@ def test_filters_reproduce_uniform_and_linear_density():
         fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
         rates = np.zeros((L.N_RATES, kind.size))
         target = fields[L.F_RHO].copy()
-        reinitialise_density(fields, kind, n_active, cs, ce, params, options, rates, np.zeros(kind.size))
+        reinitialise_density(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options)[:2], params, options, rates, np.zeros(kind.size))
         k = kind[:n_active]
         has_neigh = (k == L.FLUID)
         err = np.abs(fields[L.F_RHO, :n_active] - target[:n_active])[has_neigh]
@@ -341,7 +358,7 @@ def test_filters_reproduce_uniform_and_linear_density():
     fields, kind, body = make_particles(4)
     fields[L.F_RHO] = RHO0
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
-    reinitialise_density(fields, kind, n_active, cs, ce, params, options, np.zeros((L.N_RATES, kind.size)),
+    reinitialise_density(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options)[:2], params, options, np.zeros((L.N_RATES, kind.size)),
                          np.zeros(kind.size))
     np.testing.assert_allclose(fields[L.F_RHO, :n_active], RHO0, rtol=1e-13)
 
@@ -407,7 +424,7 @@ def test_dry_wall_skip_changes_nothing(walls):
         r2 = (fields[L.F_X, i] - fx) ** 2 + (fields[L.F_Y, i] - fy) ** 2
         assert r2.min() >= (2.0 * h) ** 2
     rates = np.full((L.N_RATES, n), np.nan)
-    evaluate(fields, kind, n_active, cs, ce, params, options, rates)
+    evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
     p, rho, ref = reference(fields, kind, n_active, ph)
     assert_rates_match(rates, ref, n_active, f"dry skip {walls}")
     if walls == "adami":
@@ -441,7 +458,7 @@ def test_fixed_wall_force_sums_skipped_without_changing_the_fluid():
     wall = kind[:n_active] == L.WALL
     assert np.all(fields[L.F_DRY, :n_active][wall] > 0.0) and np.any(fields[L.F_DRY, :n_active] == 2.0)
     rates = np.full((L.N_RATES, n), np.nan)
-    evaluate(fields, kind, n_active, cs, ce, params, options, rates)
+    evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
     p, rho, ref = reference(fields, kind, n_active, ph)
     fl = kind[:n_active] == L.FLUID
     for name, row in ROWS.items():

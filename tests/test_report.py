@@ -1,6 +1,5 @@
 """PDF reports read as a reader would: pages, the numbers on them, pictures that show something."""
 import json
-import math
 import shutil
 import subprocess
 

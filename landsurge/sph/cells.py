@@ -1,9 +1,12 @@
-"""Cell-linked-list neighbour search (Monaghan & Lattanzio 1985; Dominguez et al. 2011, Int. J. Numer. Meth. Fluids 67).
+"""Cell-linked-list neighbour search (Monaghan & Lattanzio 1985; Dominguez et al. 2011, Int. J. Numer. Meth. Fluids 67)
+and Verlet neighbour lists built from it (Verlet 1967, Phys. Rev. 159; the cell-linked Verlet list of
+Dominguez et al. 2011, sec. 3).
 
-Particles are binned into square cells of side >= 2h on a fixed grid and
-counting-sorted by cell, so that the particles of one cell, and of a row of
-three neighbouring cells, are contiguous in memory.  A neighbour query then
-scans three contiguous ranges: O(N) per step.  The module knows nothing of physics.
+Particles are binned into square cells on a fixed grid and counting-sorted by cell, so that the particles
+of one cell, and of a row of neighbouring cells, are contiguous in memory.  A query scans one contiguous
+range per cell row: O(N).  :func:`build_neighbour_list` stores, for each particle, every particle within
+2h + skin; the rate loops then visit only those, and the lists (and the sort) are rebuilt only when some
+particle has moved half the skin since (see ``engine.run_steps``).  The module knows nothing of physics.
 """
 from __future__ import annotations
 
@@ -84,16 +87,17 @@ def sort_by_cell_into(x, y, kind, xmin, ymin, cell_size, ncx, ncy, order, cell_s
 
 
 @njit(cache=True, parallel=True)
-def permute_rows(array2d, order, n_rows, scratch):
-    """Reorder the first ``n_rows`` rows of a [rows, n] array in place: a[:, k] <- a[:, order[k]]."""
+def permute_rows(array2d, order, n_rows, scratch, first_row=0):
+    """Reorder rows first_row .. first_row + n_rows - 1 of a [rows, n] array in place: a[:, k] <- a[:, order[k]]
+    (``scratch`` holds at least n_rows rows)."""
     n = order.shape[0]
     for k in prange(n):
         src = order[k]
         for r in range(n_rows):
-            scratch[r, k] = array2d[r, src]
+            scratch[r, k] = array2d[first_row + r, src]
     for k in prange(n):
         for r in range(n_rows):
-            array2d[r, k] = scratch[r, k]
+            array2d[first_row + r, k] = scratch[r, k]
 
 
 @njit(cache=True, parallel=True)
@@ -124,6 +128,55 @@ def neighbour_ranges(x, y, xmin, ymin, cell_size, ncx, ncy, cell_start, cell_end
         ranges[m, 1] = cell_end[row * ncx + hi]
         m += 1
     return m
+
+
+@njit(cache=True, parallel=True)
+def build_neighbour_list(x, y, kind, skip, n_active, radius, xmin, ymin, cell_size, ncx, ncy, reach, cell_start,
+                         cell_end, nbr, nbr_fluid, nbr_wall):
+    """Verlet lists from the cells: every particle j != i within ``radius`` of i (valid while radius <= reach *
+    cell_size).  The FLUID neighbours of i are nbr[i, :nbr_fluid[i]] in the cells' order, its wall neighbours
+    nbr[i, width - nbr_wall[i]:] (a wall particle lists FLUID neighbours only: the only pairs a wall's sums use),
+    so that the fluid-fluid sums run over a plain index range.  A particle with skip[i] == 1 (a dry wall,
+    ``F_DRY``) lists none.  Returns the largest nbr_fluid + nbr_wall: where it exceeds the lists' width, the counts are true but
+    the lists are not complete, and the caller must widen them and build again."""
+    width = nbr.shape[1]
+    r2max = radius * radius
+    for i in prange(n_active):
+        n_f = 0
+        n_w = 0
+        ki = kind[i]
+        if skip[i] != 1.0:
+            xi = x[i]
+            yi = y[i]
+            cx, cy = cell_of(xi, yi, xmin, ymin, cell_size, ncx, ncy)
+            if cx >= 0:
+                lo = max(cx - reach, 0)
+                hi = min(cx + reach, ncx - 1)
+                for row in range(max(cy - reach, 0), min(cy + reach, ncy - 1) + 1):
+                    for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
+                        if j == i:
+                            continue
+                        fluid_j = kind[j] == FLUID
+                        if ki != FLUID and not fluid_j:
+                            continue
+                        dx = xi - x[j]
+                        dy = yi - y[j]
+                        if dx * dx + dy * dy < r2max:
+                            if fluid_j:
+                                if n_f + n_w < width:
+                                    nbr[i, n_f] = j
+                                n_f += 1
+                            else:
+                                n_w += 1
+                                if n_f + n_w <= width:
+                                    nbr[i, width - n_w] = j
+        nbr_fluid[i] = n_f
+        nbr_wall[i] = n_w
+    largest = 0
+    for i in range(n_active):
+        if nbr_fluid[i] + nbr_wall[i] > largest:
+            largest = nbr_fluid[i] + nbr_wall[i]
+    return largest
 
 
 @njit(cache=True)

@@ -8,7 +8,8 @@
   density reset to rho0 (zero pressure) at each re-initialisation, as Miao et al. correct the
   kernel-truncated density of surface particles.
 
-The sums run over fluid neighbours (and the particle itself), as in SPHysics.
+The sums run over fluid neighbours (and the particle itself), as in SPHysics: the front part of each
+particle's neighbour list, which holds only fluid particles.
 """
 from __future__ import annotations
 
@@ -19,14 +20,24 @@ from numba import njit, prange
 
 from .kernels import kernel_shape
 from .layout import (
-    F_MASS, F_RHO, F_X, F_Y, FLUID, O_FREE_SURFACE_RESET, O_KERNEL, O_CELL_REACH, O_NCX, O_NCY, O_REINIT,
+    F_MASS, F_RHO, F_X, F_Y, FLUID, O_FREE_SURFACE_RESET, O_KERNEL, O_REINIT,
     P_FREE_SURFACE_DIV, P_H, P_KERNEL_NORM, P_RHO0, R_DIV_R, REINIT_MLS, REINIT_NONE,
 )
-from .rates import cell_rows
+
+
+@njit(cache=True, inline="always")
+def pair_weight(fields, xi, yi, j, support2, inv_h, w_norm, kernel_id):
+    """r_ij and W_ij of particle j seen from (xi, yi); W = 0 beyond the support (the lists reach 2h + skin)."""
+    dx = xi - fields[F_X, j]
+    dy = yi - fields[F_Y, j]
+    r2 = dx * dx + dy * dy
+    if r2 >= support2:
+        return dx, dy, 0.0
+    return dx, dy, w_norm * kernel_shape(math.sqrt(r2) * inv_h, kernel_id)
 
 
 @njit(cache=True, parallel=True)
-def reinitialise_density(fields, kind, n_active, cell_start, cell_end, params, options, rates, new_rho):
+def reinitialise_density(fields, kind, n_active, nbr, nbr_fluid, params, options, rates, new_rho):
     """Apply the Shepard or MLS filter to all fluid particles; returns nothing (writes fields[F_RHO])."""
     method = options[O_REINIT]
     if method == REINIT_NONE:
@@ -36,9 +47,6 @@ def reinitialise_density(fields, kind, n_active, cell_start, cell_end, params, o
     support2 = 4.0 * h * h
     w_norm = params[P_KERNEL_NORM]
     kernel_id = options[O_KERNEL]
-    ncx = options[O_NCX]
-    ncy = options[O_NCY]
-    reach = options[O_CELL_REACH]
     use_mls = method == REINIT_MLS
     for i in prange(n_active):
         new_rho[i] = fields[F_RHO, i]
@@ -46,35 +54,30 @@ def reinitialise_density(fields, kind, n_active, cell_start, cell_end, params, o
             continue
         xi = fields[F_X, i]
         yi = fields[F_Y, i]
-        cx, cy = cell_rows(xi, yi, params, options)
-        if cx < 0:
-            continue
-        lo = max(cx - reach, 0)
-        hi = min(cx + reach, ncx - 1)
         sum_mw = 0.0
         sum_vw = 0.0
         a00 = a01 = a02 = a11 = a12 = a22 = 0.0
-        for row in range(max(cy - reach, 0), min(cy + reach, ncy - 1) + 1):
-            for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
-                if kind[j] != FLUID:
-                    continue
-                dx = xi - fields[F_X, j]
-                dy = yi - fields[F_Y, j]
-                r2 = dx * dx + dy * dy
-                if r2 >= support2:
-                    continue
-                w = w_norm * kernel_shape(math.sqrt(r2) * inv_h, kernel_id)
-                vol = fields[F_MASS, j] / fields[F_RHO, j]
-                sum_mw += fields[F_MASS, j] * w
-                sum_vw += vol * w
-                if use_mls:
-                    vw = vol * w
-                    a00 += vw
-                    a01 += vw * dx
-                    a02 += vw * dy
-                    a11 += vw * dx * dx
-                    a12 += vw * dx * dy
-                    a22 += vw * dy * dy
+        # the particle itself (r = 0), then its fluid neighbours
+        w_self = w_norm * kernel_shape(0.0, kernel_id)
+        vol_self = fields[F_MASS, i] / fields[F_RHO, i]
+        sum_mw += fields[F_MASS, i] * w_self
+        sum_vw += vol_self * w_self
+        if use_mls:
+            a00 += vol_self * w_self
+        for k in range(nbr_fluid[i]):
+            j = nbr[i, k]
+            dx, dy, w = pair_weight(fields, xi, yi, j, support2, inv_h, w_norm, kernel_id)
+            vol = fields[F_MASS, j] / fields[F_RHO, j]
+            sum_mw += fields[F_MASS, j] * w
+            sum_vw += vol * w
+            if use_mls:
+                vw = vol * w
+                a00 += vw
+                a01 += vw * dx
+                a02 += vw * dy
+                a11 += vw * dx * dx
+                a12 += vw * dx * dy
+                a22 += vw * dy * dy
         rho_new = sum_mw / sum_vw if sum_vw > 0.0 else fields[F_RHO, i]
         if use_mls:
             # cofactors of the symmetric 3x3 matrix A: beta = first column of A^-1
@@ -86,18 +89,11 @@ def reinitialise_density(fields, kind, n_active, cell_start, cell_end, params, o
                 beta0 = c00 / det
                 beta1 = c01 / det
                 beta2 = c02 / det
-                total = 0.0
-                for row in range(max(cy - reach, 0), min(cy + reach, ncy - 1) + 1):
-                    for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
-                        if kind[j] != FLUID:
-                            continue
-                        dx = xi - fields[F_X, j]
-                        dy = yi - fields[F_Y, j]
-                        r2 = dx * dx + dy * dy
-                        if r2 >= support2:
-                            continue
-                        w = w_norm * kernel_shape(math.sqrt(r2) * inv_h, kernel_id)
-                        total += fields[F_MASS, j] * (beta0 + beta1 * dx + beta2 * dy) * w
+                total = fields[F_MASS, i] * beta0 * w_self
+                for k in range(nbr_fluid[i]):
+                    j = nbr[i, k]
+                    dx, dy, w = pair_weight(fields, xi, yi, j, support2, inv_h, w_norm, kernel_id)
+                    total += fields[F_MASS, j] * (beta0 + beta1 * dx + beta2 * dy) * w
                 if total > 0.0:
                     rho_new = total
         if options[O_FREE_SURFACE_RESET] != 0 and rates[R_DIV_R, i] < params[P_FREE_SURFACE_DIV]:

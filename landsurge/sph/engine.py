@@ -1,10 +1,11 @@
-"""The compiled time loop: sort, evaluate, integrate, filter, remove, check; many steps per call.
+"""The compiled time loop: sort and list, evaluate, integrate, filter, remove, check; many steps per call.
 
-``run_steps`` advances until a target time or a step count, so Python runs only
-between output times.  A moving wall is driven from outside by setting its
-particles' positions and velocities between calls (``max_steps=1`` gives
-per-step control); the fluid force on each wall body is read back from the
-rates of its particles (:func:`body_forces`).
+``run_steps`` advances until a target time or a step count, so Python runs only between output times.
+The pair sums run over Verlet neighbour lists (every pair within 2h + skin), rebuilt with the cell sort
+only when some particle has moved half the skin since the last build.  A moving wall is driven from
+outside by setting its particles' positions and velocities between calls (``max_steps=1`` gives per-step
+control); the fluid force on each wall body is read back from the rates of its particles
+(:func:`body_forces`).
 """
 from __future__ import annotations
 
@@ -13,15 +14,15 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .cells import permute_ints, permute_rows, sort_by_cell_into
+from .cells import build_neighbour_list, permute_ints, permute_rows, sort_by_cell_into
 from .corrections import reinitialise_density
-from .integrators import corrector_stage, predictor_stage, save_start_of_step
+from .integrators import corrector_stage, predictor_stage, restore_start_of_step, save_start_of_step
 from .layout import (
-    DIFF_ANTUONO, F_MASS, F_RHO, F_VX, F_VY, F_X, F_Y, FLUID, N_SORTED_FIELDS, N_SORTED_FIELDS_GRADIENTS, O_DIFFUSION,
-    O_NCX, O_NCY, O_REINIT,
+    DIFF_ANTUONO, F_DRY, F_MASS, F_RHO, F_VX, F_VY, F_X, F_XL, F_Y, F_YL, FLUID,
+    N_SORTED_FIELDS, N_SORTED_FIELDS_GRADIENTS, N_STEP_FIELDS, O_CELL_REACH, O_DIFFUSION, O_NCX, O_NCY, O_REINIT,
     O_REINIT_EVERY, O_VISCOSITY, P_C0, P_CELL, P_CFL, P_DT_FIXED, P_DT_MAX, P_H, P_NU, P_RHO0,
     P_DAMP_RATE, P_DAMP_X0, P_DAMP_X1, P_PISTON_BAND, P_PISTON_FACE_OFFSET, P_PISTON_GAIN, P_PISTON_LEVEL,
-    P_PISTON_XMAX, P_PISTON_XMIN, PISTON_BODY, WALL, P_XMAX, P_XMIN, P_YMAX, P_YMIN, R_AX, R_AY, R_VISC_DT, REINIT_NONE, REMOVED, STATUS_DENSITY,
+    P_PISTON_XMAX, P_PISTON_XMIN, P_SKIN, PISTON_BODY, WALL, P_XMAX, P_XMIN, P_YMAX, P_YMIN, R_AX, R_AY, R_VISC_DT, REINIT_NONE, REMOVED, STATUS_DENSITY,
     STATUS_DT_COLLAPSE, STATUS_NONFINITE, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL,
 )
 from .rates import evaluate, mark_dry_walls
@@ -50,7 +51,13 @@ S_PISTON_X = 17
 S_PISTON_X_LOW = 18
 S_PISTON_X_HIGH = 19
 S_PISTON_HELD_STEPS = 20
-N_SCALARS = 21
+# the Verlet lists: 1 while valid (0 forces a sort and a build), the sorted particles in the grid, the builds so
+# far, and (> the lists' width) the width a build needed: the loop stopped for the caller to widen the lists
+S_LIST_VALID = 21
+S_N_ACTIVE = 22
+S_LIST_BUILDS = 23
+S_LIST_NEEDED = 24
+N_SCALARS = 25
 
 
 @njit(cache=True)
@@ -60,7 +67,7 @@ def stable_time_step(fields, kind, rates, n_active, params, options):
     dt_force = min_i sqrt(h/|a_i|), dt_cv = min_i h/(c0 + max_j |h v_ij.r_ij/(r^2+eta^2)|)
     (Monaghan & Kos 1999, J. Waterw. Port Coastal Ocean Eng. 125, eq. 13; Gomez-Gesteira et al. 2010, eqs. 24-26);
     dt_visc = 0.125 h^2/nu (Morris et al. 1997, eq. 19) for laminar viscosity; each particle moves at most
-    0.1 h per step, which keeps the once-per-step cell lists valid (cells are 2h + 0.25h wide).
+    0.1 h per step (the neighbour lists are checked before each evaluation, see :func:`run_steps`).
     """
     h = params[P_H]
     c0 = params[P_C0]
@@ -98,53 +105,52 @@ def stable_time_step(fields, kind, rates, n_active, params, options):
 
 
 @njit(cache=True, parallel=True)
-def remove_outside(fields, kind, n_active, params, flags):
-    """Mark fluid particles outside the domain REMOVED (open boundary); returns how many."""
+def end_of_step_checks(fields, kind, n_active, params, flags, errors, moved2):
+    """One pass over the particles after a step: a fluid particle with a non-finite position, velocity or density
+    is flagged (and not removed: a diverged particle is not fluid that left); one outside the domain is marked
+    REMOVED (the open boundary); the others' |rho/rho0 - 1|; and every particle's squared distance from its
+    position at the last neighbour-list build.  Returns (particles removed, max density error, first non-finite
+    particle or -1, the particle with the max error or -1, the largest distance moved since the build)."""
     xmin = params[P_XMIN]
     xmax = params[P_XMAX]
     ymin = params[P_YMIN]
     ymax = params[P_YMAX]
-    for i in prange(n_active):
-        flags[i] = 0
-        if kind[i] == FLUID:
-            x = fields[F_X, i]
-            y = fields[F_Y, i]
-            if not (x > xmin and x < xmax and y > ymin and y < ymax):
-                kind[i] = REMOVED
-                flags[i] = 1
-    total = 0
-    for i in range(n_active):
-        total += flags[i]
-    return total
-
-
-@njit(cache=True, parallel=True)
-def check_fluid(fields, kind, n_active, rho0, flags, errors):
-    """Per-particle |rho/rho0 - 1| and a non-finite flag; returns (max density error, first bad particle or -1,
-    the particle with the max error or -1)."""
+    inv_rho0 = 1.0 / params[P_RHO0]
     for i in prange(n_active):
         flags[i] = 0
         errors[i] = 0.0
+        x = fields[F_X, i]
+        y = fields[F_Y, i]
+        dx = x - fields[F_XL, i]
+        dy = y - fields[F_YL, i]
+        moved2[i] = dx * dx + dy * dy
         if kind[i] == FLUID:
-            x = fields[F_X, i]
-            y = fields[F_Y, i]
-            vx = fields[F_VX, i]
-            vy = fields[F_VY, i]
             rho = fields[F_RHO, i]
-            if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(vx) and np.isfinite(vy) and np.isfinite(rho)):
+            if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(fields[F_VX, i])
+                    and np.isfinite(fields[F_VY, i]) and np.isfinite(rho)):
                 flags[i] = 1
+                moved2[i] = 0.0
+            elif not (x > xmin and x < xmax and y > ymin and y < ymax):
+                kind[i] = REMOVED
+                flags[i] = 2
             else:
-                errors[i] = abs(rho / rho0 - 1.0)
+                errors[i] = abs(rho * inv_rho0 - 1.0)
+    removed = 0
     worst = 0.0
     worst_i = -1
     bad = -1
+    largest = 0.0
     for i in range(n_active):
-        if flags[i] != 0 and bad < 0:
+        if flags[i] == 1 and bad < 0:
             bad = i
+        elif flags[i] == 2:
+            removed += 1
         if errors[i] > worst:
             worst = errors[i]
             worst_i = i
-    return worst, bad, worst_i
+        if moved2[i] > largest:
+            largest = moved2[i]
+    return removed, worst, bad, worst_i, math.sqrt(largest)
 
 
 @njit(cache=True, parallel=True)
@@ -211,41 +217,103 @@ def piston_velocity(fields, kind, body, n_active, params, scalars):
         scalars[S_PISTON_X_HIGH] = face
 
 
-@njit(cache=True)
-def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, flags,
-              cell_start, cell_end, cell_fluid, order, params, options, scalars, t_stop, max_steps):
-    """Advance until scalars[S_TIME] >= t_stop or ``max_steps`` steps; returns the number of steps taken.
+@njit(cache=True, parallel=True)
+def largest_displacement(fields, n_active, work):
+    """Largest distance any particle moved since the neighbour lists were built (rows F_XL, F_YL)."""
+    for i in prange(n_active):
+        dx = fields[F_X, i] - fields[F_XL, i]
+        dy = fields[F_Y, i] - fields[F_YL, i]
+        work[i] = dx * dx + dy * dy
+    largest = 0.0
+    for i in range(n_active):
+        if work[i] > largest:
+            largest = work[i]
+    return math.sqrt(largest)
 
-    Each step: counting-sort by cell (cells 2.25h wide, valid for the whole step; no allocation); wall
-    particles with no fluid in their neighbour cells marked dry (their sums skipped); rates at t^n;
-    time step; predictor; rates at t^(n+1/2); corrector; density filter every N steps; open-boundary
-    removal; NaN/Inf and density checks.  On failure scalars[S_STATUS] is set and the loop stops.
-    """
+
+@njit(cache=True, parallel=True)
+def mark_list_positions(fields, n):
+    for i in prange(n):
+        fields[F_XL, i] = fields[F_X, i]
+        fields[F_YL, i] = fields[F_Y, i]
+
+
+@njit(cache=True)
+def rebuild_neighbours(fields, kind, body, pid, sort_scratch, int_scratch, cell_start, cell_end, cell_fluid, order,
+                       nbr, nbr_fluid, nbr_wall, params, options, scalars, n_rows):
+    """Counting-sort by cell (the first ``n_rows`` field rows travel with the particles), mark dry walls, remove
+    (and count) fluid that left the cell grid, and build the Verlet lists of every pair within 2h + skin
+    (cells 2.25h wide: the lists are complete for a skin up to 0.25h).  Returns the number of sorted particles in
+    the grid, or -1 when a list needs more room than ``nbr`` has (scalars[S_LIST_NEEDED] says how much)."""
     n = fields.shape[1]
-    xmin = params[P_XMIN]
-    ymin = params[P_YMIN]
     cell = params[P_CELL]
     ncx = options[O_NCX]
     ncy = options[O_NCY]
+    n_active = sort_by_cell_into(fields[F_X], fields[F_Y], kind, params[P_XMIN], params[P_YMIN], cell, ncx, ncy,
+                                 order, cell_start, cell_end, int_scratch, cell_fluid)
+    block = sort_scratch.shape[0]
+    first = 0
+    while first < n_rows:
+        rows = min(block, n_rows - first)
+        permute_rows(fields, order, rows, sort_scratch, first)
+        first += rows
+    permute_ints(kind, order, int_scratch)
+    permute_ints(body, order, int_scratch)
+    permute_ints(pid, order, int_scratch)
+    scalars[S_DRY_WALLS] = mark_dry_walls(fields, kind, body, n_active, cell_fluid, params, options)
+    # particles that left the cell grid are removed (counted) before they are integrated
+    for i in range(n_active, n):
+        if kind[i] == FLUID:
+            kind[i] = REMOVED
+            scalars[S_REMOVED] += 1.0
+    radius = 2.0 * params[P_H] + params[P_SKIN]
+    largest = build_neighbour_list(fields[F_X], fields[F_Y], kind, fields[F_DRY], n_active, radius, params[P_XMIN],
+                                   params[P_YMIN], cell, ncx, ncy, options[O_CELL_REACH], cell_start, cell_end,
+                                   nbr, nbr_fluid, nbr_wall)
+    mark_list_positions(fields, n)
+    scalars[S_N_ACTIVE] = n_active
+    scalars[S_LIST_BUILDS] += 1.0
+    if largest > nbr.shape[1]:
+        scalars[S_LIST_NEEDED] = largest
+        scalars[S_LIST_VALID] = 0.0
+        return -1
+    scalars[S_LIST_VALID] = 1.0
+    return n_active
+
+
+@njit(cache=True)
+def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, flags,
+              cell_start, cell_end, cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars, t_stop, max_steps):
+    """Advance until scalars[S_TIME] >= t_stop or ``max_steps`` steps; returns the number of steps taken.
+
+    Each step: if some particle moved more than half the skin since the last build (or the lists are marked
+    invalid), counting-sort by cell, mark dry walls (no fluid in their neighbour cells: their sums skipped) and
+    rebuild the Verlet lists (no allocation); rates at t^n; time step; predictor; the same displacement check at
+    t^(n+1/2) (a re-sort there carries the start-of-step rows too); rates at t^(n+1/2); corrector; density
+    filter every N steps; open-boundary removal (which invalidates the lists); NaN/Inf and density checks.  A
+    pair closer than 2h now was within 2h + 2 d_max at the build, so the lists hold every pair in the
+    support while d_max <= skin / 2.  On failure scalars[S_STATUS] is set and the loop stops; when a list
+    needs more room than ``nbr`` has, scalars[S_LIST_NEEDED] is set and the loop stops before the step (the
+    caller widens the lists and calls again).
+    """
+    half_skin = 0.5 * params[P_SKIN]
     rho0 = params[P_RHO0]
     reinit_every = options[O_REINIT_EVERY]
     sorted_rows = N_SORTED_FIELDS_GRADIENTS if options[O_DIFFUSION] == DIFF_ANTUONO else N_SORTED_FIELDS
+    n_active = int(scalars[S_N_ACTIVE])
+    moved = -1.0  # the largest distance moved since the lists were built; unknown at a call's start
     taken = 0
     while taken < max_steps and scalars[S_TIME] < t_stop:
-        n_active = sort_by_cell_into(fields[F_X], fields[F_Y], kind, xmin, ymin, cell, ncx, ncy,
-                                     order, cell_start, cell_end, int_scratch, cell_fluid)
-        permute_rows(fields, order, sorted_rows, sort_scratch)
-        permute_ints(kind, order, int_scratch)
-        permute_ints(body, order, int_scratch)
-        permute_ints(pid, order, int_scratch)
-        scalars[S_DRY_WALLS] = mark_dry_walls(fields, kind, body, n_active, cell_fluid, params, options)
-        # particles that left the cell grid are removed (counted) before they are integrated
-        for i in range(n_active, n):
-            if kind[i] == FLUID:
-                kind[i] = REMOVED
-                scalars[S_REMOVED] += 1.0
+        if moved < 0.0 and scalars[S_LIST_VALID] != 0.0:
+            moved = largest_displacement(fields, n_active, work)
+        if scalars[S_LIST_VALID] == 0.0 or moved > half_skin:
+            n_active = rebuild_neighbours(fields, kind, body, pid, sort_scratch, int_scratch, cell_start, cell_end,
+                                          cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars, sorted_rows)
+            if n_active < 0:
+                break
         save_start_of_step(fields, n_active)
-        evaluate(fields, kind, n_active, cell_start, cell_end, params, options, rates)
+        capped_before = scalars[S_DT_CAPPED_STEPS]
+        evaluate(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates)
         dt = stable_time_step(fields, kind, rates, n_active, params, options)
         if params[P_DT_FIXED] > 0.0:
             if params[P_DT_FIXED] > dt:
@@ -260,7 +328,15 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
             scalars[S_STATUS] = STATUS_DT_COLLAPSE
             break
         predictor_stage(fields, kind, body, rates, n_active, dt, params, options)
-        evaluate(fields, kind, n_active, cell_start, cell_end, params, options, rates)
+        if largest_displacement(fields, n_active, work) > half_skin:
+            n_active = rebuild_neighbours(fields, kind, body, pid, sort_scratch, int_scratch, cell_start, cell_end,
+                                          cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars, N_STEP_FIELDS)
+            if n_active < 0:  # undo the predictor: the caller widens the lists and the step is taken again
+                n_active = int(scalars[S_N_ACTIVE])
+                restore_start_of_step(fields, n_active)
+                scalars[S_DT_CAPPED_STEPS] = capped_before
+                break
+        evaluate(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates)
         corrector_stage(fields, kind, body, rates, n_active, dt, params, options)
         if params[P_DAMP_RATE] > 0.0:
             damp_velocities(fields, kind, n_active, params, dt)
@@ -268,8 +344,19 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
             piston_velocity(fields, kind, body, n_active, params, scalars)
         step = int(scalars[S_STEP]) + 1
         if options[O_REINIT] != REINIT_NONE and reinit_every > 0 and step % reinit_every == 0:
-            reinitialise_density(fields, kind, n_active, cell_start, cell_end, params, options, rates, work)
-        scalars[S_REMOVED] += remove_outside(fields, kind, n_active, params, flags)
+            if largest_displacement(fields, n_active, work) > half_skin:
+                n_active = rebuild_neighbours(fields, kind, body, pid, sort_scratch, int_scratch, cell_start,
+                                              cell_end, cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars,
+                                              sorted_rows)
+            if n_active >= 0:
+                reinitialise_density(fields, kind, n_active, nbr, nbr_fluid, params, options, rates, work)
+            else:  # the filter waits for the next build; the step itself is complete
+                n_active = int(scalars[S_N_ACTIVE])
+        removed, worst, bad, worst_i, moved = end_of_step_checks(fields, kind, n_active, params, flags, work,
+                                                                 sort_scratch[0])
+        if removed > 0:
+            scalars[S_REMOVED] += removed
+            scalars[S_LIST_VALID] = 0.0
         scalars[S_TIME] += dt
         scalars[S_STEP] = step
         scalars[S_DT] = dt
@@ -278,7 +365,6 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
         if dt > scalars[S_DT_MAX_SEEN]:
             scalars[S_DT_MAX_SEEN] = dt
         taken += 1
-        worst, bad, worst_i = check_fluid(fields, kind, n_active, rho0, flags, work)
         if worst > scalars[S_MAX_DENSITY_ERROR]:
             scalars[S_MAX_DENSITY_ERROR] = worst
             scalars[S_MAX_DENSITY_ERROR_TIME] = scalars[S_TIME]

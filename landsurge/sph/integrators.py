@@ -44,15 +44,29 @@ INTEGRATORS: dict[str, IntegratorSpec] = {
 }
 
 
+# the five state rows and their start-of-step copies are two runs of rows in the same order
+assert (F_Y, F_VX, F_VY, F_RHO) == (F_X + 1, F_X + 2, F_X + 3, F_X + 4)
+assert (F_Y0, F_VX0, F_VY0, F_RHO0) == (F_X0 + 1, F_X0 + 2, F_X0 + 3, F_X0 + 4)
+
+
 @njit(cache=True, parallel=True)
+def copy_state_rows(fields, source, target, n_active):
+    """fields[target + r] <- fields[source + r] for the five state rows r (x, y, vx, vy, rho)."""
+    for i in prange(n_active):
+        for r in range(5):
+            fields[target + r, i] = fields[source + r, i]
+
+
+@njit(cache=True)
 def save_start_of_step(fields, n_active):
     """Copy x, y, v, rho into the start-of-step rows."""
-    for i in prange(n_active):
-        fields[F_X0, i] = fields[F_X, i]
-        fields[F_Y0, i] = fields[F_Y, i]
-        fields[F_VX0, i] = fields[F_VX, i]
-        fields[F_VY0, i] = fields[F_VY, i]
-        fields[F_RHO0, i] = fields[F_RHO, i]
+    copy_state_rows(fields, F_X, F_X0, n_active)
+
+
+@njit(cache=True)
+def restore_start_of_step(fields, n_active):
+    """Undo a step's predictor: x, y, v, rho back from the start-of-step rows (the step is then taken again)."""
+    copy_state_rows(fields, F_X0, F_X, n_active)
 
 
 @njit(cache=True, parallel=True)

@@ -37,11 +37,15 @@ F_P = 15  # pressure from the equation of state (Adami walls: extrapolated)
 F_P_OVER_RHO2 = 16  # p / rho^2 and m / rho, computed once per evaluation for the pair loop
 F_VOLUME = 17
 F_DRY = 18  # 1: a wall particle with no fluid in its neighbour cells this step (its SPH sums are skipped)
-N_FIELDS = 19
+F_XL = 19  # position at the last neighbour-list build (the Verlet list stays valid while no particle moved half
+F_YL = 20  # the skin from it)
+N_FIELDS = 21
 # fields carried when particles are re-sorted (the start-of-step copies are not needed across steps), and with
 # Antuono's diffusion the two gradient rows after them
 N_SORTED_FIELDS = 8
 N_SORTED_FIELDS_GRADIENTS = 10
+# fields carried by a re-sort in the middle of a step (the start-of-step copies included)
+N_STEP_FIELDS = 15
 
 # rows of the per-particle rate array
 R_DRHO = 0
@@ -96,7 +100,8 @@ P_PISTON_BAND = 34  # eta from the fluid within this distance in front of the fa
 P_PISTON_XMIN = 35  # travel limits of the face
 P_PISTON_XMAX = 36
 P_PISTON_FACE_OFFSET = 37  # face = the piston particles' smallest x - this (half a spacing)
-N_PARAMS = 38
+P_SKIN = 38  # Verlet skin: the neighbour lists hold every pair within 2h + P_SKIN
+N_PARAMS = 39
 PISTON_BODY = 2  # body id of the absorbing piston (the slide is body 1)
 
 # options: integer choices

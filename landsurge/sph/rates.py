@@ -1,9 +1,10 @@
 """Compiled SPH rate equations: equation of state, wall pressure, continuity and momentum.
 
-Every function takes arrays and floats only.  Particles are sorted by cell
-(see :mod:`landsurge.sph.cells`), so a neighbour loop scans three contiguous
-index ranges.  All loops are parallel over particles (gather form: each
-particle sums over its neighbours, no write conflicts).
+Every function takes arrays and floats only.  The pair loops run over each
+particle's Verlet list (``nbr[i, :nbr_count[i]]``, every particle within 2h + skin,
+built from the cells by :func:`landsurge.sph.cells.build_neighbour_list`) and skip
+the pairs beyond the kernel's support 2h.  All loops are parallel over particles
+(gather form: each particle sums over its neighbours, no write conflicts).
 
 Sign conventions: r_ij = r_i - r_j, v_ij = v_i - v_j, grad_i W_ij = F_ij r_ij with
 F_ij = (1/r) dW/dr <= 0.
@@ -12,9 +13,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
-from .kernels import kernel_shape, kernel_shape_derivative_over_q
+from .kernels import KERNEL_WENDLAND_C2, kernel_shape, kernel_shape_derivative_over_q
 from .layout import (
     DIFF_ANTUONO, DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_DRY, F_GRAD_RHO_X, F_GRAD_RHO_Y, F_MASS, F_P,
     F_P_OVER_RHO2, F_RHO, F_VOLUME, F_VX, F_VY, F_X, F_Y,
@@ -70,20 +72,18 @@ def compute_pressure(fields, kind, n_active, params):
 
 
 @njit(cache=True, parallel=True, fastmath=True)
-def adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, options):
+def adami_wall_pressure(fields, kind, n_active, nbr, nbr_fluid, params, options):
     """Dummy-wall pressure extrapolated from the fluid (Adami, Hu & Adams 2012, J. Comput. Phys. 231, eq. 27).
 
     p_w = [sum_f p_f W_wf + (g - a_w) . sum_f rho_f r_wf W_wf] / sum_f W_wf, and rho_w from the
     inverse equation of state.  Wall particles without fluid neighbours get p = 0.  With the
-    clamp option p_w >= 0, which keeps the free surface from sticking to walls.
+    clamp option p_w >= 0, which keeps the free surface from sticking to walls.  The sums run over
+    each wall particle's neighbour list (fluid particles only, see ``cells.build_neighbour_list``).
     """
     h = params[P_H]
     inv_h = 1.0 / h
     support2 = 4.0 * h * h
     kernel_id = options[O_KERNEL]
-    ncx = options[O_NCX]
-    ncy = options[O_NCY]
-    reach = options[O_CELL_REACH]
     clamp = options[O_WALL_PRESSURE_CLAMP] != 0
     for i in prange(n_active):
         if kind[i] != WALL:
@@ -94,29 +94,23 @@ def adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, op
             continue
         xi = fields[F_X, i]
         yi = fields[F_Y, i]
-        cx, cy = cell_rows(xi, yi, params, options)
         sum_w = 0.0
         sum_p = 0.0
         sum_rx = 0.0
         sum_ry = 0.0
-        if cx >= 0:
-            lo = max(cx - reach, 0)
-            hi = min(cx + reach, ncx - 1)
-            for row in range(max(cy - reach, 0), min(cy + reach, ncy - 1) + 1):
-                for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
-                    if kind[j] != FLUID:
-                        continue
-                    dx = xi - fields[F_X, j]
-                    dy = yi - fields[F_Y, j]
-                    r2 = dx * dx + dy * dy
-                    if r2 >= support2:
-                        continue
-                    w = kernel_shape(math.sqrt(r2) * inv_h, kernel_id)
-                    sum_w += w
-                    sum_p += fields[F_P, j] * w
-                    rho_w = fields[F_RHO, j] * w
-                    sum_rx += rho_w * dx
-                    sum_ry += rho_w * dy
+        for k in range(nbr_fluid[i]):
+            j = nbr[i, k]
+            dx = xi - fields[F_X, j]
+            dy = yi - fields[F_Y, j]
+            r2 = dx * dx + dy * dy
+            if r2 >= support2:
+                continue
+            w = kernel_shape(math.sqrt(r2) * inv_h, kernel_id)
+            sum_w += w
+            sum_p += fields[F_P, j] * w
+            rho_w = fields[F_RHO, j] * w
+            sum_rx += rho_w * dx
+            sum_ry += rho_w * dy
         p_wall = 0.0
         if sum_w > 1e-12:
             gx = params[P_GX] - fields[F_AXW, i]
@@ -139,8 +133,8 @@ def repulsion(r0, r, r2, strength, p1, p2, on_wall, m_other, m_self):
     return f
 
 
-@njit(cache=True, parallel=True, fastmath=True)
-def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options, rates):
+@njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
+def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates):
     """Density and velocity rates of all particles (Gomez-Gesteira et al. 2010, J. Hydraul. Res. 48 sup1, eqs. 1-2).
 
     Fluid particle i:
@@ -174,6 +168,13 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
     unit wall mass, for read-back) and, for dynamic walls, continuity (Crespo et al. 2007, CMC 5).
     Also the divergence of position (free-surface detection, Lee et al. 2008 J. Comput. Phys. 227) and the
     viscous time-step term (Monaghan & Kos 1999).
+
+    The fluid-fluid pairs of a fluid particle (the bulk of the work) run, with the Wendland kernel, in a loop
+    without branches over the contiguous first part of its neighbour list, which LLVM compiles to SIMD
+    gathers: the terms a scene leaves off enter with zero coefficients, the pairs beyond 2h with zero kernel
+    gradient, and the time-step term max |mu_ij| is taken over integers (|mu| in units of c0 / 2^40, rounded
+    up: a maximum over floats keeps LLVM from vectorizing).  The same pairs with other kernels, the fluid-wall
+    pairs (Lennard-Jones, contact, wall viscosity) and the sums of wall particles run in the general loop.
     """
     h = params[P_H]
     inv_h = 1.0 / h
@@ -207,9 +208,18 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
     pgy = fields[F_GRAD_RHO_Y]
     use_xsph = options[O_XSPH] != 0
     wall_visc = params[P_WALL_VISC_FACTOR] if options[O_WALL_NO_SLIP] != 0 else 0.0
-    ncx = options[O_NCX]
-    ncy = options[O_NCY]
-    reach = options[O_CELL_REACH]
+    width = nbr.shape[1]
+    # the SIMD loop's coefficients: a term a scene leaves off enters with a zero coefficient
+    fast_kernel = kernel_id == KERNEL_WENDLAND_C2
+    art_coef = 2.0 * alpha * c0 if use_artificial else 0.0
+    lam_coef = 4.0 * nu if use_laminar else 0.0
+    diff_coef = 2.0 * delta_hc0 if diffusion != DIFF_NONE else 0.0
+    hydro_coeff = rho_h_coeff if hydrostatic_diffusion else 0.0
+    anto_flag = 1.0 if renormalised_diffusion else 0.0
+    anto_half = 0.5 * anto_flag
+    xsph_coef = 2.0 * w_norm if use_xsph else 0.0
+    mu_scale = 1099511627776.0 / c0  # 2^40 / c0
+    mu_cap = 1.0e6 * c0
     px = fields[F_X]
     py = fields[F_Y]
     pvx = fields[F_VX]
@@ -245,79 +255,133 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
         div_r = 0.0
         visc_dt = 0.0
         n_neigh = 0
-        cx, cy = cell_rows(xi, yi, params, options)
-        if ki == WALL and fields[F_DRY, i] != 0.0:
-            cx = -1  # a dry wall particle (no fluid near: every sum is zero) or a fixed one (nobody reads its force)
-        if cx >= 0:
-            lo = max(cx - reach, 0)
-            hi = min(cx + reach, ncx - 1)
-            for row in range(max(cy - reach, 0), min(cy + reach, ncy - 1) + 1):
-                for j in range(cell_start[row * ncx + lo], cell_end[row * ncx + hi]):
-                    dx = xi - px[j]
-                    dy = yi - py[j]
-                    r2 = dx * dx + dy * dy
-                    if r2 >= support2 or j == i or r2 < 1e-24:
-                        continue
-                    kj = kind[j]
-                    if ki == WALL and kj != FLUID:
-                        continue
-                    r = math.sqrt(r2)
-                    if lennard_jones and (ki == WALL or kj == WALL):
-                        if r < lj_r0:
-                            f = repulsion(lj_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, pmass[j], mi)
-                            ax += f * dx
-                            ay += f * dy
-                        continue
-                    if contact and (ki == WALL or kj == WALL) and r < contact_r0:
-                        f = repulsion(contact_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, pmass[j], mi)
+        vdt_q = 0
+        n_f = nbr_fluid[i]
+        fast_hi = 0  # fluid neighbours [0, fast_hi) in the SIMD loop, the rest in the general loop
+        g_hi = 0
+        g2 = width - nbr_wall[i]
+        if ki == WALL:
+            g2 = width
+            if fields[F_DRY, i] != 0.0:
+                n_f = 0  # a dry wall particle (no fluid near: every sum is zero) or a fixed one (nobody reads its force)
+            g_hi = n_f
+        elif fast_kernel:
+            fast_hi = n_f
+        else:
+            g_hi = n_f
+        for k in range(fast_hi):
+            j = nbr[i, k]
+            dx = xi - px[j]
+            dy = yi - py[j]
+            r2 = dx * dx + dy * dy
+            inside = (r2 < support2) & (r2 > 1e-24)
+            a_w = 1.0 - 0.5 * math.sqrt(r2) * inv_h
+            a_w3 = a_w * a_w * a_w
+            grad = grad_norm * -5.0 * a_w3 if inside else 0.0
+            mj = pmass[j]
+            rhoj = prho[j]
+            dvx = vxi - pvx[j]
+            dvy = vyi - pvy[j]
+            vdotr = dvx * dx + dvy * dy
+            drho += mj * vdotr * grad
+            inv_r2 = 1.0 / (r2 + eta2)
+            mu_term = h * vdotr * inv_r2
+            inv_rho_sum = 1.0 / (rhoi + rhoj)
+            pij = pri + p_rho2[j]
+            pij -= art_coef * mu_term * inv_rho_sum if vdotr < 0.0 else 0.0
+            ax -= mj * pij * grad * dx
+            ay -= mj * pij * grad * dy
+            lam = lam_coef * mj * grad * r2 * inv_r2 * inv_rho_sum
+            ax += lam * dvx
+            ay += lam * dvy
+            abs_mu = min(abs(mu_term), mu_cap) if inside else 0.0
+            vdt_q = max(vdt_q, np.int64(abs_mu * mu_scale))
+            vol_j = pvol[j]
+            div_r -= vol_j * grad * r2
+            n_neigh += 1 if inside else 0
+            drho_ij = rhoi - rhoj
+            psi = drho_ij - hydro_coeff * (gx * dx + gy * dy) - anto_half * ((gxi + pgx[j]) * dx + (gyi + pgy[j]) * dy)
+            fv = grad * vol_j * anto_flag
+            m00 -= fv * dx * dx
+            m01 -= fv * dx * dy
+            m11 -= fv * dy * dy
+            bx -= drho_ij * fv * dx
+            by -= drho_ij * fv * dy
+            drho += diff_coef * psi * grad * r2 * inv_r2 * vol_j
+            w_xsph = a_w3 * a_w * (2.0 * math.sqrt(r2) * inv_h + 1.0) if inside else 0.0
+            coef = xsph_coef * mj * inv_rho_sum * w_xsph
+            xsph_x -= coef * dvx
+            xsph_y -= coef * dvy
+        if vdt_q > 0:
+            visc_dt = (vdt_q + 1) / mu_scale
+        for part in range(2):
+            k_lo = 0 if part == 0 else g2
+            k_hi = g_hi if part == 0 else width
+            for k in range(k_lo, k_hi):
+                j = nbr[i, k]
+                dx = xi - px[j]
+                dy = yi - py[j]
+                r2 = dx * dx + dy * dy
+                if r2 >= support2 or r2 < 1e-24:
+                    continue
+                kj = kind[j]
+                r = math.sqrt(r2)
+                if lennard_jones and (ki == WALL or kj == WALL):
+                    if r < lj_r0:
+                        f = repulsion(lj_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, pmass[j], mi)
                         ax += f * dx
                         ay += f * dy
-                    q = r * inv_h
-                    grad = grad_norm * kernel_shape_derivative_over_q(q, kernel_id)
-                    mj = pmass[j]
-                    rhoj = prho[j]
-                    dvx = vxi - pvx[j]
-                    dvy = vyi - pvy[j]
-                    vdotr = dvx * dx + dvy * dy
-                    drho += mj * vdotr * grad
-                    pij = pri + p_rho2[j]
-                    inv_r2 = 1.0 / (r2 + eta2)
-                    mu_term = h * vdotr * inv_r2
-                    visc_scale = 1.0 if kj == FLUID and ki == FLUID else wall_visc
-                    if use_artificial and vdotr < 0.0:
-                        pij -= visc_scale * alpha * c0 * mu_term * 2.0 / (rhoi + rhoj)
-                    ax -= mj * pij * grad * dx
-                    ay -= mj * pij * grad * dy
-                    if use_laminar:
-                        lam = visc_scale * mj * 4.0 * nu * grad * r2 * inv_r2 / (rhoi + rhoj)
-                        ax += lam * dvx
-                        ay += lam * dvy
-                    if ki == FLUID:
-                        abs_mu = abs(mu_term)
-                        if abs_mu > visc_dt:
-                            visc_dt = abs_mu
-                        vol_j = pvol[j]
-                        div_r -= vol_j * grad * r2
-                        n_neigh += 1
-                        if kj == FLUID:
-                            if diffusion != DIFF_NONE:
-                                psi = rhoi - rhoj
-                                if hydrostatic_diffusion:
-                                    psi -= rho_h_coeff * (gx * dx + gy * dy)
-                                elif renormalised_diffusion:
-                                    psi -= 0.5 * ((gxi + pgx[j]) * dx + (gyi + pgy[j]) * dy)
-                                    fv = grad * vol_j
-                                    m00 -= fv * dx * dx
-                                    m01 -= fv * dx * dy
-                                    m11 -= fv * dy * dy
-                                    bx -= (rhoi - rhoj) * fv * dx
-                                    by -= (rhoi - rhoj) * fv * dy
-                                drho += delta_hc0 * 2.0 * psi * grad * r2 * inv_r2 * vol_j
-                            if use_xsph:
-                                w = w_norm * kernel_shape(q, kernel_id)
-                                coef = mj * 2.0 / (rhoi + rhoj) * w
-                                xsph_x -= coef * dvx
-                                xsph_y -= coef * dvy
+                    continue
+                if contact and (ki == WALL or kj == WALL) and r < contact_r0:
+                    f = repulsion(contact_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, pmass[j], mi)
+                    ax += f * dx
+                    ay += f * dy
+                q = r * inv_h
+                grad = grad_norm * kernel_shape_derivative_over_q(q, kernel_id)
+                mj = pmass[j]
+                rhoj = prho[j]
+                dvx = vxi - pvx[j]
+                dvy = vyi - pvy[j]
+                vdotr = dvx * dx + dvy * dy
+                drho += mj * vdotr * grad
+                pij = pri + p_rho2[j]
+                inv_r2 = 1.0 / (r2 + eta2)
+                mu_term = h * vdotr * inv_r2
+                visc_scale = 1.0 if kj == FLUID and ki == FLUID else wall_visc
+                if use_artificial and vdotr < 0.0:
+                    pij -= visc_scale * alpha * c0 * mu_term * 2.0 / (rhoi + rhoj)
+                ax -= mj * pij * grad * dx
+                ay -= mj * pij * grad * dy
+                if use_laminar:
+                    lam = visc_scale * mj * 4.0 * nu * grad * r2 * inv_r2 / (rhoi + rhoj)
+                    ax += lam * dvx
+                    ay += lam * dvy
+                if ki == FLUID:
+                    abs_mu = abs(mu_term)
+                    if abs_mu > visc_dt:
+                        visc_dt = abs_mu
+                    vol_j = pvol[j]
+                    div_r -= vol_j * grad * r2
+                    n_neigh += 1
+                    if kj == FLUID:
+                        if diffusion != DIFF_NONE:
+                            psi = rhoi - rhoj
+                            if hydrostatic_diffusion:
+                                psi -= rho_h_coeff * (gx * dx + gy * dy)
+                            elif renormalised_diffusion:
+                                psi -= 0.5 * ((gxi + pgx[j]) * dx + (gyi + pgy[j]) * dy)
+                                fv = grad * vol_j
+                                m00 -= fv * dx * dx
+                                m01 -= fv * dx * dy
+                                m11 -= fv * dy * dy
+                                bx -= (rhoi - rhoj) * fv * dx
+                                by -= (rhoi - rhoj) * fv * dy
+                            drho += delta_hc0 * 2.0 * psi * grad * r2 * inv_r2 * vol_j
+                        if use_xsph:
+                            w = w_norm * kernel_shape(q, kernel_id)
+                            coef = mj * 2.0 / (rhoi + rhoj) * w
+                            xsph_x -= coef * dvx
+                            xsph_y -= coef * dvy
         if ki == FLUID:
             ax += gx
             ay += gy
@@ -341,13 +405,13 @@ def compute_rates(fields, kind, n_active, cell_start, cell_end, params, options,
 
 
 @njit(cache=True)
-def evaluate(fields, kind, n_active, cell_start, cell_end, params, options, rates):
+def evaluate(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates):
     """One full rate evaluation: pressures, wall pressures (Adami), rates; with Antuono's diffusion the
     density gradients the rates found are kept (F_GRAD_RHO_*) for the next evaluation."""
     compute_pressure(fields, kind, n_active, params)
     if options[O_WALL] == WALL_ADAMI:
-        adami_wall_pressure(fields, kind, n_active, cell_start, cell_end, params, options)
-    compute_rates(fields, kind, n_active, cell_start, cell_end, params, options, rates)
+        adami_wall_pressure(fields, kind, n_active, nbr, nbr_fluid, params, options)
+    compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates)
     if options[O_DIFFUSION] == DIFF_ANTUONO:
         keep_gradients(fields, n_active, rates)
 

@@ -16,10 +16,12 @@ DIFFUSION_IDS = {"none": L.DIFF_NONE, "molteni": L.DIFF_MOLTENI, "fourtakas": L.
                  "antuono": L.DIFF_ANTUONO}
 REINIT_IDS = {"none": L.REINIT_NONE, "shepard": L.REINIT_SHEPARD, "mls": L.REINIT_MLS}
 
-# cells are wider than the 2h support so that one sort per step stays valid for both stages
-# (particles move at most 0.1 h per step, see engine.stable_time_step); a query scans (2 CELL_REACH + 1)^2
-# cells of side CELL_OVER_H h / CELL_REACH: reach 2 scans 31.6 h^2 for the 12.6 h^2 support, reach 1 45.6 h^2
-CELL_OVER_H = 2.25
+# The Verlet lists hold every pair within 2h + SKIN_OVER_H h and are rebuilt (with the cell sort) when some
+# particle has moved SKIN_OVER_H h / 2 since the last build (engine.run_steps).  The cells are 2h + skin wide so
+# that a build from them is complete; a build scans (2 CELL_REACH + 1)^2 cells of side CELL_OVER_H h /
+# CELL_REACH: reach 2 scans 31.6 h^2 for the 15.9 h^2 of the lists' disc, reach 1 45.6 h^2.
+SKIN_OVER_H = 0.25
+CELL_OVER_H = 2.0 + SKIN_OVER_H
 CELL_REACH = 2
 
 
@@ -66,6 +68,7 @@ def build_scheme(solver, *, dx: float, spacing: float, rho0: float, c0: float, g
     params[L.P_DT_MAX] = solver.integrator.dt_max_s
     params[L.P_FREE_SURFACE_DIV] = solver.free_surface.threshold
     params[L.P_CELL] = CELL_OVER_H * h / CELL_REACH
+    params[L.P_SKIN] = SKIN_OVER_H * h
     params[L.P_XMIN] = domain.xmin
     params[L.P_YMIN] = domain.ymin
     params[L.P_XMAX] = domain.xmax

@@ -12,8 +12,9 @@ import numpy as np
 
 from . import layout as L
 from .cells import sort_by_cell
+from .cells import build_neighbour_list
 from .engine import (
-    N_SCALARS, S_DT, S_MAX_DENSITY_DEVIATION, S_MAX_DENSITY_ERROR, S_MAX_DENSITY_ERROR_PARTICLE,
+    N_SCALARS, S_LIST_BUILDS, S_LIST_NEEDED, S_LIST_VALID, S_DT, S_MAX_DENSITY_DEVIATION, S_MAX_DENSITY_ERROR, S_MAX_DENSITY_ERROR_PARTICLE,
     S_MAX_DENSITY_ERROR_TIME, S_MAX_DENSITY_ERROR_X, S_MAX_DENSITY_ERROR_Y, S_REMOVED, S_STATUS, S_STATUS_PARTICLE,
     S_STEP, S_TIME,
 )
@@ -50,30 +51,58 @@ class WaterSolver:
         self.cell_end = np.zeros(ncell, dtype=np.int64)
         self.cell_fluid = np.zeros(ncell, dtype=np.int64)
         self.order = np.arange(n, dtype=np.int64)
+        self.nbr = np.zeros((n, self.initial_list_width()), dtype=np.int32)
+        self.nbr_fluid = np.zeros(n, dtype=np.int32)
+        self.nbr_wall = np.zeros(n, dtype=np.int32)
         self.scalars = np.zeros(N_SCALARS)
         self.n_bodies = int(self.body.max()) if n else 0
         self.compile_time_s = 0.0
         self.n_fluid_initial = int(np.count_nonzero(self.kind == L.FLUID))
 
     # ------------------------------------------------------------------ running
+    def initial_list_width(self) -> int:
+        """Room per neighbour list: 1.3 times the lattice points in the lists' disc of radius 2h + skin, + 16
+        (widened during the run if some particle ever has more neighbours; limits.list_bytes_per_particle
+        prices the same width)."""
+        spacing = self.params[L.P_DX]
+        if spacing <= 0.0:
+            return 64
+        radius = 2.0 * self.params[L.P_H] + self.params[L.P_SKIN]
+        return int(1.3 * np.pi * (radius / spacing) ** 2) + 16
+
+    def _run(self, t_stop: float, max_steps: int) -> int:
+        return int(run_steps(self.fields, self.kind, self.body, self.pid, self.rates, self.sort_scratch,
+                             self.int_scratch, self.work, self.flags, self.cell_start, self.cell_end,
+                             self.cell_fluid, self.order, self.nbr, self.nbr_fluid, self.nbr_wall, self.params, self.options,
+                             self.scalars, float(t_stop), int(max_steps)))
+
     def compile(self) -> float:
         """Compile (or load from cache) the time loop on a copy of the state; returns seconds taken."""
         start = time.perf_counter()
         saved = self.fields.copy(), self.kind.copy(), self.body.copy(), self.pid.copy(), self.scalars.copy()
-        run_steps(self.fields, self.kind, self.body, self.pid, self.rates, self.sort_scratch, self.int_scratch,
-                  self.work, self.flags, self.cell_start, self.cell_end, self.cell_fluid, self.order, self.params,
-                  self.options, self.scalars, 0.0, 1)
+        self._run(0.0, 1)
         self.fields[...], self.kind[...], self.body[...], self.pid[...], self.scalars[...] = saved
         self.refresh_pressure()
         self.compile_time_s = time.perf_counter() - start
         return self.compile_time_s
 
     def advance(self, t_stop: float, max_steps: int = 2**62) -> int:
-        """Run compiled steps until time t_stop or max_steps; returns steps taken."""
-        return int(run_steps(self.fields, self.kind, self.body, self.pid, self.rates, self.sort_scratch,
-                             self.int_scratch, self.work, self.flags, self.cell_start, self.cell_end,
-                             self.cell_fluid, self.order, self.params, self.options, self.scalars, float(t_stop),
-                             int(max_steps)))
+        """Run compiled steps until time t_stop or max_steps; returns steps taken.  Where a neighbour list
+        needs more room than it has, the loop stops before that step; the lists are widened and it goes on."""
+        taken = 0
+        while True:
+            taken += self._run(t_stop, max_steps - taken)
+            needed = int(self.scalars[S_LIST_NEEDED])
+            if needed <= self.nbr.shape[1]:
+                return taken
+            self.nbr = np.zeros((self.fields.shape[1], int(1.25 * needed) + 8), dtype=np.int32)
+            self.scalars[S_LIST_NEEDED] = 0.0
+            self.scalars[S_LIST_VALID] = 0.0
+
+    @property
+    def list_builds(self) -> int:
+        """Neighbour-list builds (each with a cell sort) so far."""
+        return int(self.scalars[S_LIST_BUILDS])
 
     def refresh_pressure(self) -> None:
         """Sort, then evaluate pressures and rates at the current state (for probes and snapshots)."""
@@ -86,7 +115,16 @@ class WaterSolver:
         self.body[:] = self.body[self.order]
         self.pid[:] = self.pid[self.order]
         self.fields[L.F_DRY] = 0.0  # every wall particle's sums are evaluated here
-        evaluate(self.fields, self.kind, n_active, self.cell_start, self.cell_end, p, o, self.rates)
+        while True:
+            largest = build_neighbour_list(self.fields[L.F_X], self.fields[L.F_Y], self.kind, self.fields[L.F_DRY],
+                                           n_active, 2.0 * p[L.P_H] + p[L.P_SKIN], p[L.P_XMIN], p[L.P_YMIN],
+                                           p[L.P_CELL], o[L.O_NCX], o[L.O_NCY], o[L.O_CELL_REACH], self.cell_start,
+                                           self.cell_end, self.nbr, self.nbr_fluid, self.nbr_wall)
+            if largest <= self.nbr.shape[1]:
+                break
+            self.nbr = np.zeros((self.fields.shape[1], int(1.25 * largest) + 8), dtype=np.int32)
+        evaluate(self.fields, self.kind, n_active, self.nbr, self.nbr_fluid, self.nbr_wall, p, o, self.rates)
+        self.scalars[S_LIST_VALID] = 0.0  # the arrays were re-sorted: the next step builds its lists again
 
     # ------------------------------------------------------------------ coupling
     def body_particles(self, body_id) -> np.ndarray:
