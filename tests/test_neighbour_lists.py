@@ -11,6 +11,7 @@ import pytest
 from conftest import STUDIES
 from landsurge.sph import layout as L
 from landsurge.sph.cells import build_neighbour_list, sort_by_cell
+from landsurge.sph.engine import S_LIST_NEEDED
 from landsurge.sph.layout import FLUID, REMOVED, WALL
 
 
@@ -121,3 +122,32 @@ def test_lists_too_narrow_are_widened_and_the_run_is_unchanged():
     assert narrow.nbr.shape[1] > 4
     np.testing.assert_array_equal(wide.fields[:L.F_RHO + 1], narrow.fields[:L.F_RHO + 1])
     np.testing.assert_array_equal(wide.pid, narrow.pid)
+
+
+def test_a_list_overflow_in_mid_step_undoes_the_predictor():
+    """With a skin so small that every evaluation rebuilds the lists, and lists exactly as wide as the last build
+    needed, some step's half-step build needs more room: the loop must then stop with the state of the step's
+    start (x, y, v, rho of every particle, by id, exactly) and no step counted; the solver then widens the lists
+    and takes that step."""
+    s = zhou(0.04)
+    s.advance(0.2)  # the column is falling: the lists' counts change from build to build
+    s.params[L.P_SKIN] = 1e-9 * s.params[L.P_H]
+    rows = (L.F_X, L.F_Y, L.F_VX, L.F_VY, L.F_RHO)
+    undone = 0
+    for _ in range(200):
+        s.nbr = np.zeros((s.pid.size, int((s.nbr_fluid + s.nbr_wall).max())), dtype=np.int32)
+        before = [by_pid(s, r) for r in rows]
+        steps, builds = s.n_steps, s.list_builds
+        taken = s._run(math.inf, 1)
+        if taken == 0:
+            assert s.scalars[S_LIST_NEEDED] > s.nbr.shape[1]
+            if s.list_builds == builds + 2:  # the start-of-step build fitted, the half-step one did not
+                undone += 1
+                assert s.n_steps == steps
+                for r, old in zip(rows, before):
+                    np.testing.assert_array_equal(by_pid(s, r), old)
+            assert s.advance(math.inf, max_steps=1) == 1  # widened, and the step is taken
+        assert s.status_code == 0
+        if undone >= 2:
+            break
+    assert undone >= 2  # (this scene: 2 in 200 steps)
