@@ -58,12 +58,12 @@ def solver_bytes_per_particle() -> int:
     return 8 * (L.N_FIELDS + L.N_RATES + L.N_SORTED_FIELDS_GRADIENTS) + 8 * 7  # + kind, body, pid, 2 scratch, work, flags
 
 
-def list_bytes_per_particle(h_over_dx: float) -> float:
+def list_bytes_per_particle(h_over_dx: float, particles_per_dx2: float = 1.0) -> float:
     """Bytes per particle of the Verlet lists (int32 rows of the width ``WaterSolver.initial_list_width`` gives,
-    and two int32 counts)."""
+    and two int32 counts); ``particles_per_dx2``: 1 on a square lattice, 2 on the staggered one."""
     from .sph.scheme import SKIN_OVER_H
 
-    width = int(1.3 * math.pi * ((2.0 + SKIN_OVER_H) * h_over_dx) ** 2) + 16
+    width = int(1.3 * math.pi * ((2.0 + SKIN_OVER_H) * h_over_dx) ** 2 * particles_per_dx2) + 16
     return 4.0 * width + 8.0
 
 
@@ -141,7 +141,7 @@ def estimate(scene, dx=None, path=None, terms=None) -> dict:
         frame_bytes = frames * FRAME_BYTES_PER_PARTICLE * (fluid + slide)
     else:
         per, frame_bytes = TANK_BYTES_PER_PARTICLE, 0.0
-    per += list_bytes_per_particle(scene.solver.kernel.h_over_dx)
+    per += list_bytes_per_particle(scene.solver.kernel.h_over_dx, dx * dx / a)
     return {"dx_m": dx, "fluid": fluid, "walls": walls, "slide": slide, "particles": n,
             "bytes": BASE_BYTES + per * n + frame_bytes}
 

@@ -61,14 +61,16 @@ class WaterSolver:
 
     # ------------------------------------------------------------------ running
     def initial_list_width(self) -> int:
-        """Room per neighbour list: 1.3 times the lattice points in the lists' disc of radius 2h + skin, + 16
-        (widened during the run if some particle ever has more neighbours; limits.list_bytes_per_particle
-        prices the same width)."""
-        spacing = self.params[L.P_DX]
-        if spacing <= 0.0:
+        """Room per neighbour list: 1.3 times the particles in the lists' disc of radius 2h + skin at the fluid's
+        area per particle (m / rho0: dx^2 on a square lattice, dx^2 / 2 on the staggered one), + 16 (widened
+        during the run if some particle ever has more neighbours; limits.list_bytes_per_particle prices the
+        same width)."""
+        fluid = self.kind == L.FLUID
+        area = float(np.median(self.fields[L.F_MASS, fluid])) / self.params[L.P_RHO0] if fluid.any() else 0.0
+        if not area > 0.0:
             return 64
         radius = 2.0 * self.params[L.P_H] + self.params[L.P_SKIN]
-        return int(1.3 * np.pi * (radius / spacing) ** 2) + 16
+        return int(1.3 * np.pi * radius * radius / area) + 16
 
     def _run(self, t_stop: float, max_steps: int) -> int:
         return int(run_steps(self.fields, self.kind, self.body, self.pid, self.rates, self.sort_scratch,
