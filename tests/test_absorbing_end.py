@@ -84,6 +84,44 @@ def test_absorbing_piston_takes_out_the_reflection(channel_runs):
     assert channel_runs["absorbing"][0]["absorbing_end_active"] is False
 
 
+DEEP_PROFILE = [[0.0, 1.6], [2.6, -1.0], [12.0, -1.0], [14.0, 1.4]]  # the same channel with 2 m of water
+
+
+@pytest.fixture(scope="module")
+def deep_channel_runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("absorb_deep")
+    cases = {"long": None, "absorbing": {"x_m": 6.0, "damping_length_m": 2.5},
+             "wall": {"x_m": 6.0, "damping_length_m": 2.5, "damping_rate_per_s": 1e-6},
+             "piston": {"x_m": 6.0, "damping_length_m": 2.5, "active": True}}
+    out = {}
+    for name, end in cases.items():
+        result = run_scene(_scene(end, profile_m=DEEP_PROFILE), root / name, progress=False, plots=False)
+        out[name] = (result.summary, pd.read_csv(root / name / "timeseries.csv"))
+    return out
+
+
+def test_absorbing_piston_takes_out_shorter_waves(deep_channel_runs):
+    """The same wedge in 2 m of water: its waves are short for the depth (the long channel's record at
+    x = 5.5 m, in front of the cut, has its spectral energy at a mean kh of 1.6, a third of it beyond kh = 2,
+    against 0.8 in 1 m of water), where the long-wave velocity u = eta sqrt(g/d) the piston moves with is too
+    fast: the depth-averaged velocity of a linear wave is eta c/d, and c0/c = sqrt(kh/tanh kh) = 1.3 at kh = 1.6.  Measured late RMS differences from the long channel (dx = 0.1 m, gauges at
+    2.5 / 3.0 m): piston 0.0086 / 0.0084 m, damping zone 0.0238 / 0.0218 m, bare wall 0.0358 / 0.0299 m, so it
+    still takes out three quarters of the bare wall's reflection (in 1 m of water: 85 %).  At dx = 0.05 m (not
+    run here: 5 minutes) it takes out less, 0.0188 / 0.0150 m against 0.0350 / 0.0207 and 0.0468 / 0.0273 m
+    (ratios to the bare wall 0.40 / 0.55, above this test's 0.35; still below the damping zone's)."""
+    ref = deep_channel_runs["long"][1]
+    t = ref["time_s"].to_numpy()
+    for gauge in ("G1_m", "G2_m"):
+        piston = _late_rms(deep_channel_runs["piston"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
+        damped = _late_rms(deep_channel_runs["absorbing"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
+        wall = _late_rms(deep_channel_runs["wall"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
+        assert piston < 0.35 * wall and piston < 0.5 * damped, (gauge, piston, damped, wall)
+    for s, _ in deep_channel_runs.values():
+        assert s["status"] == "ok" and s["fluid_particles_removed"] == 0
+        assert s["fluid_particles_inside_slide"] == 0 and s["fluid_particles_below_ground"] == 0
+    assert deep_channel_runs["piston"][0]["piston_held_steps"] == 0
+
+
 def test_absorbing_piston_leaves_still_water_still(tmp_path):
     """Still water against the piston for 10 s: it follows the water's settling by 0.025 m in (measured) and
     the water stays still (max speed at the end 0.0038 m/s, the gauge within 4.3 mm)."""
