@@ -35,17 +35,21 @@ def _scene(end=None, **valley):
     return scene_from_dict(d, "channel")
 
 
-@pytest.fixture(scope="module")
-def channel_runs(tmp_path_factory):
-    root = tmp_path_factory.mktemp("absorb")
+def _channel_cases(root, **valley):
+    """The long channel, and the channel cut at 6 m with a damping zone, a bare wall and the piston."""
     cases = {"long": None, "absorbing": {"x_m": 6.0, "damping_length_m": 2.5},
              "wall": {"x_m": 6.0, "damping_length_m": 2.5, "damping_rate_per_s": 1e-6},
              "piston": {"x_m": 6.0, "damping_length_m": 2.5, "active": True}}
     out = {}
     for name, end in cases.items():
-        result = run_scene(_scene(end), root / name, progress=False, plots=False)
+        result = run_scene(_scene(end, **valley), root / name, progress=False, plots=False)
         out[name] = (result.summary, pd.read_csv(root / name / "timeseries.csv"))
     return out
+
+
+@pytest.fixture(scope="module")
+def channel_runs(tmp_path_factory):
+    return _channel_cases(tmp_path_factory.mktemp("absorb"))
 
 
 def _late_rms(a, b, t, after=1.5):
@@ -89,15 +93,7 @@ DEEP_PROFILE = [[0.0, 1.6], [2.6, -1.0], [12.0, -1.0], [14.0, 1.4]]  # the same 
 
 @pytest.fixture(scope="module")
 def deep_channel_runs(tmp_path_factory):
-    root = tmp_path_factory.mktemp("absorb_deep")
-    cases = {"long": None, "absorbing": {"x_m": 6.0, "damping_length_m": 2.5},
-             "wall": {"x_m": 6.0, "damping_length_m": 2.5, "damping_rate_per_s": 1e-6},
-             "piston": {"x_m": 6.0, "damping_length_m": 2.5, "active": True}}
-    out = {}
-    for name, end in cases.items():
-        result = run_scene(_scene(end, profile_m=DEEP_PROFILE), root / name, progress=False, plots=False)
-        out[name] = (result.summary, pd.read_csv(root / name / "timeseries.csv"))
-    return out
+    return _channel_cases(tmp_path_factory.mktemp("absorb_deep"), profile_m=DEEP_PROFILE)
 
 
 def test_absorbing_piston_takes_out_shorter_waves(deep_channel_runs):
