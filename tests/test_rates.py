@@ -153,7 +153,8 @@ def run_case(solver, seed=0, **particle_kw):
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
     gradients = fields[L.F_GRAD_RHO_X:L.F_GRAD_RHO_Y + 1].copy()
     rates = np.full((L.N_RATES, kind.size), np.nan)
-    evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
+    nb = lists(fields, kind, n_active, cs, ce, params, options)
+    evaluate(fields, kind, n_active, *nb, params, options, rates)
     p, rho, ref = reference(fields, kind, n_active, ph, gradients)
     if options[L.O_DIFFUSION] == L.DIFF_ANTUONO:  # the gradients are kept for the next evaluation
         np.testing.assert_array_equal(fields[L.F_GRAD_RHO_X:L.F_GRAD_RHO_Y + 1, :n_active],
@@ -218,7 +219,8 @@ def test_adami_wall_pressure_separately(clamp):
                                atol=1e-11 * ph.b_coeff)
     p_tait = f[L.F_P].copy()
     rho_before = f[L.F_RHO].copy()
-    adami_wall_pressure(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options)[:2], params, options)
+    nb = lists(fields, kind, n_active, cs, ce, params, options)
+    adami_wall_pressure(fields, kind, n_active, *nb[:2], params, options)
     k = kind[:n_active]
     p, rho = naive.adami_wall_state(f[L.F_X], f[L.F_Y], rho_before, p_tait, k, f[L.F_AXW], f[L.F_AYW], ph)
     np.testing.assert_allclose(fields[L.F_P, :n_active], p, rtol=1e-11, atol=1e-11 * np.max(np.abs(p)))
@@ -229,7 +231,8 @@ def test_adami_wall_pressure_separately(clamp):
     assert np.any(p[wall] == 0.0) and np.any(p[wall] > 0.0)  # deep walls have no fluid neighbour
     # compute_rates alone on the same state
     rates = np.full((L.N_RATES, kind.size), np.nan)
-    compute_rates(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
+    nb = lists(fields, kind, n_active, cs, ce, params, options)
+    compute_rates(fields, kind, n_active, *nb, params, options, rates)
     ref = naive.rates_reference(f[L.F_X], f[L.F_Y], f[L.F_VX], f[L.F_VY], rho, f[L.F_MASS], p, k, ph)
     assert_rates_match(rates, ref, n_active, f"adami clamp={clamp}")
 
@@ -251,7 +254,8 @@ def test_hydrostatic_column_physics():
     fields[L.F_MASS] = fields[L.F_RHO] * DX * DX  # particle volumes dx^2
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
     rates = np.zeros((L.N_RATES, kind.size))
-    evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
+    nb = lists(fields, kind, n_active, cs, ce, params, options)
+    evaluate(fields, kind, n_active, *nb, params, options, rates)
     k = kind[:n_active]
     x, y = fields[L.F_X, :n_active], fields[L.F_Y, :n_active]
     interior = (k == L.FLUID) & (x > 3 * h) & (x < 14 * DX - 3 * h) & (y > 3 * h) & (y < top - 3 * h)
@@ -286,8 +290,9 @@ def test_antuono_diffusion_vanishes_for_a_linear_density_also_at_the_surface(ker
         fields[L.F_RHO, fluid] = RHO0 * (1.0 + 0.004 * fields[L.F_X, fluid] / DX - 0.003 * fields[L.F_Y, fluid] / DX)
         fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
         rates = np.zeros((L.N_RATES, kind.size))
-        evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
-        evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
+        nb = lists(fields, kind, n_active, cs, ce, params, options)
+        evaluate(fields, kind, n_active, *nb, params, options, rates)
+        evaluate(fields, kind, n_active, *nb, params, options, rates)
         k = kind[:n_active]
         fl = (k == L.FLUID) & (rates[L.R_NEIGHBOURS, :n_active] >= 3)
         if diffusion == "antuono":
@@ -313,13 +318,14 @@ def test_density_filters_match_reference(kernel, method, fs_reset):
     fields, kind, body = make_particles(2)
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
     rates = np.zeros((L.N_RATES, kind.size))
-    evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
+    nb = lists(fields, kind, n_active, cs, ce, params, options)
+    evaluate(fields, kind, n_active, *nb, params, options, rates)
     f = fields[:, :n_active]
     k = kind[:n_active]
     rho_before = f[L.F_RHO].copy()
     want = naive.reinit_reference(f[L.F_X], f[L.F_Y], rho_before, f[L.F_MASS], k, rates[L.R_DIV_R, :n_active], ph)
     work = np.zeros(kind.size)
-    reinitialise_density(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options)[:2], params, options, rates, work)
+    reinitialise_density(fields, kind, n_active, *nb[:2], params, options, rates, work)
     np.testing.assert_allclose(fields[L.F_RHO, :n_active], want, rtol=1e-11)
     np.testing.assert_array_equal(fields[L.F_RHO, :n_active][k != L.FLUID], rho_before[k != L.FLUID])
     if method != "none":
@@ -344,7 +350,8 @@ def test_filters_reproduce_uniform_and_linear_density():
         fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
         rates = np.zeros((L.N_RATES, kind.size))
         target = fields[L.F_RHO].copy()
-        reinitialise_density(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options)[:2], params, options, rates, np.zeros(kind.size))
+        nb = lists(fields, kind, n_active, cs, ce, params, options)
+        reinitialise_density(fields, kind, n_active, *nb[:2], params, options, rates, np.zeros(kind.size))
         k = kind[:n_active]
         has_neigh = (k == L.FLUID)
         err = np.abs(fields[L.F_RHO, :n_active] - target[:n_active])[has_neigh]
@@ -358,7 +365,8 @@ def test_filters_reproduce_uniform_and_linear_density():
     fields, kind, body = make_particles(4)
     fields[L.F_RHO] = RHO0
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
-    reinitialise_density(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options)[:2], params, options, np.zeros((L.N_RATES, kind.size)),
+    nb = lists(fields, kind, n_active, cs, ce, params, options)
+    reinitialise_density(fields, kind, n_active, *nb[:2], params, options, np.zeros((L.N_RATES, kind.size)),
                          np.zeros(kind.size))
     np.testing.assert_allclose(fields[L.F_RHO, :n_active], RHO0, rtol=1e-13)
 
@@ -424,7 +432,8 @@ def test_dry_wall_skip_changes_nothing(walls):
         r2 = (fields[L.F_X, i] - fx) ** 2 + (fields[L.F_Y, i] - fy) ** 2
         assert r2.min() >= (2.0 * h) ** 2
     rates = np.full((L.N_RATES, n), np.nan)
-    evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
+    nb = lists(fields, kind, n_active, cs, ce, params, options)
+    evaluate(fields, kind, n_active, *nb, params, options, rates)
     p, rho, ref = reference(fields, kind, n_active, ph)
     assert_rates_match(rates, ref, n_active, f"dry skip {walls}")
     if walls == "adami":
@@ -458,7 +467,8 @@ def test_fixed_wall_force_sums_skipped_without_changing_the_fluid():
     wall = kind[:n_active] == L.WALL
     assert np.all(fields[L.F_DRY, :n_active][wall] > 0.0) and np.any(fields[L.F_DRY, :n_active] == 2.0)
     rates = np.full((L.N_RATES, n), np.nan)
-    evaluate(fields, kind, n_active, *lists(fields, kind, n_active, cs, ce, params, options), params, options, rates)
+    nb = lists(fields, kind, n_active, cs, ce, params, options)
+    evaluate(fields, kind, n_active, *nb, params, options, rates)
     p, rho, ref = reference(fields, kind, n_active, ph)
     fl = kind[:n_active] == L.FLUID
     for name, row in ROWS.items():

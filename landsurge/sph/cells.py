@@ -137,8 +137,8 @@ def build_neighbour_list(x, y, kind, skip, n_active, radius, xmin, ymin, cell_si
     cell_size).  The FLUID neighbours of i are nbr[i, :nbr_fluid[i]] in the cells' order, its wall neighbours
     nbr[i, width - nbr_wall[i]:] (a wall particle lists FLUID neighbours only: the only pairs a wall's sums use),
     so that the fluid-fluid sums run over a plain index range.  A particle with skip[i] == 1 (a dry wall,
-    ``F_DRY``) lists none.  Returns the largest nbr_fluid + nbr_wall: where it exceeds the lists' width, the counts are true but
-    the lists are not complete, and the caller must widen them and build again."""
+    ``F_DRY``) lists none.  Returns the largest nbr_fluid + nbr_wall: where it exceeds the lists' width, the
+    counts are true but the lists are not complete, and the caller must widen them and build again."""
     width = nbr.shape[1]
     r2max = radius * radius
     for i in prange(n_active):

@@ -22,8 +22,8 @@ from .layout import (
     N_SORTED_FIELDS, N_SORTED_FIELDS_GRADIENTS, N_STEP_FIELDS, O_CELL_REACH, O_DIFFUSION, O_NCX, O_NCY, O_REINIT,
     O_REINIT_EVERY, O_VISCOSITY, P_C0, P_CELL, P_CFL, P_DT_FIXED, P_DT_MAX, P_H, P_NU, P_RHO0,
     P_DAMP_RATE, P_DAMP_X0, P_DAMP_X1, P_PISTON_BAND, P_PISTON_FACE_OFFSET, P_PISTON_GAIN, P_PISTON_LEVEL,
-    P_PISTON_XMAX, P_PISTON_XMIN, P_SKIN, PISTON_BODY, WALL, P_XMAX, P_XMIN, P_YMAX, P_YMIN, R_AX, R_AY, R_VISC_DT, REINIT_NONE, REMOVED, STATUS_DENSITY,
-    STATUS_DT_COLLAPSE, STATUS_NONFINITE, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL,
+    P_PISTON_XMAX, P_PISTON_XMIN, P_SKIN, PISTON_BODY, WALL, P_XMAX, P_XMIN, P_YMAX, P_YMIN, R_AX, R_AY, R_VISC_DT,
+    REINIT_NONE, REMOVED, STATUS_DENSITY, STATUS_DT_COLLAPSE, STATUS_NONFINITE, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL,
 )
 from .rates import evaluate, mark_dry_walls
 
@@ -233,6 +233,7 @@ def largest_displacement(fields, n_active, work):
 
 @njit(cache=True, parallel=True)
 def mark_list_positions(fields, n):
+    """F_XL, F_YL <- the positions at this list build (from which the displacement checks measure)."""
     for i in prange(n):
         fields[F_XL, i] = fields[F_X, i]
         fields[F_YL, i] = fields[F_Y, i]
@@ -282,8 +283,8 @@ def rebuild_neighbours(fields, kind, body, pid, sort_scratch, int_scratch, cell_
 
 
 @njit(cache=True)
-def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, flags,
-              cell_start, cell_end, cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars, t_stop, max_steps):
+def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, flags, cell_start, cell_end,
+              cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars, t_stop, max_steps):
     """Advance until scalars[S_TIME] >= t_stop or ``max_steps`` steps; returns the number of steps taken.
 
     Each step: if some particle moved more than half the skin since the last build (or the lists are marked
@@ -308,7 +309,8 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
             moved = largest_displacement(fields, n_active, work)
         if scalars[S_LIST_VALID] == 0.0 or moved > half_skin:
             n_active = rebuild_neighbours(fields, kind, body, pid, sort_scratch, int_scratch, cell_start, cell_end,
-                                          cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars, sorted_rows)
+                                          cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars,
+                                          sorted_rows)
             if n_active < 0:
                 break
         save_start_of_step(fields, n_active)
@@ -330,7 +332,8 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
         predictor_stage(fields, kind, body, rates, n_active, dt, params, options)
         if largest_displacement(fields, n_active, work) > half_skin:
             n_active = rebuild_neighbours(fields, kind, body, pid, sort_scratch, int_scratch, cell_start, cell_end,
-                                          cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars, N_STEP_FIELDS)
+                                          cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars,
+                                          N_STEP_FIELDS)
             if n_active < 0:  # undo the predictor: the caller widens the lists and the step is taken again
                 n_active = int(scalars[S_N_ACTIVE])
                 restore_start_of_step(fields, n_active)
@@ -346,8 +349,8 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
         if options[O_REINIT] != REINIT_NONE and reinit_every > 0 and step % reinit_every == 0:
             if largest_displacement(fields, n_active, work) > half_skin:
                 n_active = rebuild_neighbours(fields, kind, body, pid, sort_scratch, int_scratch, cell_start,
-                                              cell_end, cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars,
-                                              sorted_rows)
+                                              cell_end, cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options,
+                                              scalars, sorted_rows)
             if n_active >= 0:
                 reinitialise_density(fields, kind, n_active, nbr, nbr_fluid, params, options, rates, work)
             else:  # the filter waits for the next build; the step itself is complete

@@ -1,7 +1,7 @@
 """Compiled SPH rate equations: equation of state, wall pressure, continuity and momentum.
 
 Every function takes arrays and floats only.  The pair loops run over each
-particle's Verlet list (``nbr[i, :nbr_count[i]]``, every particle within 2h + skin,
+particle's Verlet list (``nbr[i]``: every particle within 2h + skin, fluid ones first,
 built from the cells by :func:`landsurge.sph.cells.build_neighbour_list`) and skip
 the pairs beyond the kernel's support 2h.  All loops are parallel over particles
 (gather form: each particle sums over its neighbours, no write conflicts).
@@ -262,8 +262,8 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
         g2 = width - nbr_wall[i]
         if ki == WALL:
             g2 = width
-            if fields[F_DRY, i] != 0.0:
-                n_f = 0  # a dry wall particle (no fluid near: every sum is zero) or a fixed one (nobody reads its force)
+            if fields[F_DRY, i] != 0.0:  # dry (no fluid near: every sum is zero) or fixed (nobody reads its force)
+                n_f = 0
             g_hi = n_f
         elif fast_kernel:
             fast_hi = n_f
@@ -275,7 +275,8 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
             dy = yi - py[j]
             r2 = dx * dx + dy * dy
             inside = (r2 < support2) & (r2 > 1e-24)
-            a_w = 1.0 - 0.5 * math.sqrt(r2) * inv_h
+            q = math.sqrt(r2) * inv_h
+            a_w = 1.0 - 0.5 * q
             a_w3 = a_w * a_w * a_w
             grad = grad_norm * -5.0 * a_w3 if inside else 0.0
             mj = pmass[j]
@@ -300,7 +301,8 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
             div_r -= vol_j * grad * r2
             n_neigh += 1 if inside else 0
             drho_ij = rhoi - rhoj
-            psi = drho_ij - hydro_coeff * (gx * dx + gy * dy) - anto_half * ((gxi + pgx[j]) * dx + (gyi + pgy[j]) * dy)
+            psi = (drho_ij - hydro_coeff * (gx * dx + gy * dy)
+                   - anto_half * ((gxi + pgx[j]) * dx + (gyi + pgy[j]) * dy))
             fv = grad * vol_j * anto_flag
             m00 -= fv * dx * dx
             m01 -= fv * dx * dy
@@ -308,7 +310,7 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
             bx -= drho_ij * fv * dx
             by -= drho_ij * fv * dy
             drho += diff_coef * psi * grad * r2 * inv_r2 * vol_j
-            w_xsph = a_w3 * a_w * (2.0 * math.sqrt(r2) * inv_h + 1.0) if inside else 0.0
+            w_xsph = a_w3 * a_w * (2.0 * q + 1.0) if inside else 0.0
             coef = xsph_coef * mj * inv_rho_sum * w_xsph
             xsph_x -= coef * dvx
             xsph_y -= coef * dvy

@@ -11,11 +11,10 @@ import time
 import numpy as np
 
 from . import layout as L
-from .cells import sort_by_cell
-from .cells import build_neighbour_list
+from .cells import build_neighbour_list, sort_by_cell
 from .engine import (
-    N_SCALARS, S_LIST_BUILDS, S_LIST_NEEDED, S_LIST_VALID, S_DT, S_MAX_DENSITY_DEVIATION, S_MAX_DENSITY_ERROR, S_MAX_DENSITY_ERROR_PARTICLE,
-    S_MAX_DENSITY_ERROR_TIME, S_MAX_DENSITY_ERROR_X, S_MAX_DENSITY_ERROR_Y, S_REMOVED, S_STATUS, S_STATUS_PARTICLE,
+    N_SCALARS, S_DT, S_LIST_BUILDS, S_LIST_NEEDED, S_LIST_VALID, S_MAX_DENSITY_DEVIATION, S_MAX_DENSITY_ERROR,
+    S_MAX_DENSITY_ERROR_PARTICLE, S_MAX_DENSITY_ERROR_TIME, S_MAX_DENSITY_ERROR_X, S_MAX_DENSITY_ERROR_Y, S_REMOVED, S_STATUS, S_STATUS_PARTICLE,
     S_STEP, S_TIME,
 )
 from .engine import body_forces, run_steps
@@ -73,10 +72,11 @@ class WaterSolver:
         return int(1.3 * np.pi * radius * radius / area) + 16
 
     def _run(self, t_stop: float, max_steps: int) -> int:
+        """One call of the compiled loop (it may stop early for wider lists: see :meth:`advance`)."""
         return int(run_steps(self.fields, self.kind, self.body, self.pid, self.rates, self.sort_scratch,
                              self.int_scratch, self.work, self.flags, self.cell_start, self.cell_end,
-                             self.cell_fluid, self.order, self.nbr, self.nbr_fluid, self.nbr_wall, self.params, self.options,
-                             self.scalars, float(t_stop), int(max_steps)))
+                             self.cell_fluid, self.order, self.nbr, self.nbr_fluid, self.nbr_wall, self.params,
+                             self.options, self.scalars, float(t_stop), int(max_steps)))
 
     def compile(self) -> float:
         """Compile (or load from cache) the time loop on a copy of the state; returns seconds taken."""
@@ -97,9 +97,13 @@ class WaterSolver:
             needed = int(self.scalars[S_LIST_NEEDED])
             if needed <= self.nbr.shape[1]:
                 return taken
-            self.nbr = np.zeros((self.fields.shape[1], int(1.25 * needed) + 8), dtype=np.int32)
+            self._widen_lists(needed)
             self.scalars[S_LIST_NEEDED] = 0.0
             self.scalars[S_LIST_VALID] = 0.0
+
+    def _widen_lists(self, needed: int) -> None:
+        """Room for ``needed`` neighbours per particle, and a quarter more."""
+        self.nbr = np.zeros((self.fields.shape[1], int(1.25 * needed) + 8), dtype=np.int32)
 
     @property
     def list_builds(self) -> int:
@@ -124,7 +128,7 @@ class WaterSolver:
                                            self.cell_end, self.nbr, self.nbr_fluid, self.nbr_wall)
             if largest <= self.nbr.shape[1]:
                 break
-            self.nbr = np.zeros((self.fields.shape[1], int(1.25 * largest) + 8), dtype=np.int32)
+            self._widen_lists(largest)
         evaluate(self.fields, self.kind, n_active, self.nbr, self.nbr_fluid, self.nbr_wall, p, o, self.rates)
         self.scalars[S_LIST_VALID] = 0.0  # the arrays were re-sorted: the next step builds its lists again
 
