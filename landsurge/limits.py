@@ -24,11 +24,12 @@ Measured on the project's machine (Linux x86-64, numpy float64), peak RSS of run
   included), without them 0.5 kB;
 * the process before the particles: 205-240 MB (imports, numba's cache, the first compilation).
 
-The solver arrays alone are (N_FIELDS + N_RATES + N_SORTED_FIELDS_GRADIENTS) float64 rows and 7 int64/float64
-vectors per particle: 384 bytes with the current layout (:func:`solver_bytes_per_particle`), 64 more than when
-the peaks above were measured (the density-gradient rows and the neighbour lists' reference positions), which
-the prices below add; and the Verlet neighbour lists (:func:`list_bytes_per_particle`: int32 rows as wide as
-the solver makes them, 400 bytes at h/dx = 2, 208 at h/dx = 1.3), added at the scene's h/dx.
+The solver arrays alone are (N_FIELDS + N_RATES + N_SORTED_FIELDS_GRADIENTS + N_PACK) float64 rows and 7
+int64/float64 vectors per particle: 464 bytes with the current layout (:func:`solver_bytes_per_particle`), 144
+more than when the peaks above were measured (the density-gradient rows, the neighbour lists' reference
+positions and the pair loop's packed copy), which the prices below add; and the Verlet neighbour lists
+(:func:`list_bytes_per_particle`: int32 rows as wide as the solver makes them, 400 bytes at h/dx = 2, 208 at
+h/dx = 1.3), added at the scene's h/dx.
 """
 from __future__ import annotations
 
@@ -36,8 +37,8 @@ import math
 import os
 
 # peak-RSS bytes per particle of whole runs (see the module docstring), rounded up
-TANK_BYTES_PER_PARTICLE = 600.0  # 534 measured + 64 of rows added since, rounded up; without the lists
-VALLEY_BYTES_PER_PARTICLE = 770.0  # 703 + 64
+TANK_BYTES_PER_PARTICLE = 680.0  # 534 measured + 144 of rows added since, rounded up; without the lists
+VALLEY_BYTES_PER_PARTICLE = 850.0  # 703 + 144, rounded up
 # an animation frame stores x, z (float32), speed (float16), kind (int8), body (int16) of each moving particle;
 # frames.npz concatenates them, so they are held twice while it is written
 FRAME_BYTES_PER_PARTICLE = 2.0 * 13.0
@@ -55,7 +56,7 @@ def solver_bytes_per_particle() -> int:
     """Bytes per particle of the compiled solver's own arrays (landsurge.sph.solver.WaterSolver)."""
     from .sph import layout as L
 
-    return 8 * (L.N_FIELDS + L.N_RATES + L.N_SORTED_FIELDS_GRADIENTS) + 8 * 7  # + kind, body, pid, 2 scratch, work, flags
+    return 8 * (L.N_FIELDS + L.N_RATES + L.N_SORTED_FIELDS_GRADIENTS + L.N_PACK) + 8 * 7  # + kind, body, pid, 2 scratch, work, flags
 
 
 def list_bytes_per_particle(h_over_dx: float, particles_per_dx2: float = 1.0) -> float:

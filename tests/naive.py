@@ -89,6 +89,7 @@ class Physics:
     reinit: str
     fs_reset: bool
     fs_threshold: float
+    contact_r0: float = 0.0  # dummy/dynamic walls: the contact repulsion's reach (0: off)
 
 
 def physics_from_config(solver, *, dx, spacing, rho0, c0, gravity, water_depth) -> Physics:
@@ -108,6 +109,8 @@ def physics_from_config(solver, *, dx, spacing, rho0, c0, gravity, water_depth) 
         lj_r0=spacing, lj_p1=solver.walls.lj_p1, lj_p2=solver.walls.lj_p2,
         reinit=solver.density_reinit.name, fs_reset=solver.free_surface.reset_density,
         fs_threshold=solver.free_surface.threshold,
+        contact_r0=(0.0 if solver.walls.name == "lennard_jones" or solver.walls.contact_distance_factor is None
+                    else solver.walls.contact_distance_factor * spacing),
     )
 
 
@@ -254,11 +257,13 @@ def rates_reference(x, y, vx, vy, rho, mass, p, kind, ph: Physics, gradients=Non
         ax = ax + (lam * dvx).sum(axis=1)
         ay = ay + (lam * dvy).sum(axis=1)
 
-    # Lennard-Jones wall repulsion (Monaghan 1994 eq. 4.6), r < r0, fluid <-> wall
-    if lj:
+    # Lennard-Jones wall repulsion (Monaghan 1994 eq. 4.6), r < r0, fluid <-> wall; with dummy or dynamic walls
+    # the same repulsion within the contact distance, on top of the SPH terms
+    if lj or ph.contact_r0 > 0.0:
+        r0 = ph.lj_r0 if lj else ph.contact_r0
         rl = np.where(r > 0.0, r, 1.0)
-        within = (r < ph.lj_r0) & (r > 0.0) & active[:, None] & active[None, :]
-        s = ph.lj_r0 / rl
+        within = (r < r0) & (r > 0.0) & active[:, None] & active[None, :]
+        s = r0 / rl
         f = ph.lj_d * (s**ph.lj_p1 - s**ph.lj_p2) / rl**2
         on_fluid = np.where(within & fi & wj, f, 0.0)  # acceleration of fluid i by wall j
         # reaction on wall i: minus the force on fluid j (m_j f r_ji), per unit wall mass

@@ -27,12 +27,12 @@ assert set(ROWS) == set(naive.RATE_NAMES) and len(ROWS) == L.N_RATES
 
 def solver_config(kernel="wendland_c2", viscosity="artificial", walls="adami", diffusion="fourtakas",
                   slip="no_slip", h_over_dx=1.3, gamma=7.0, alpha=0.1, nu=1e-3, delta=0.1, xsph=0.0,
-                  clamp=True, reinit="none", fs_reset=False):
+                  clamp=True, reinit="none", fs_reset=False, contact=None):
     return SolverConfig.model_validate(dict(
         kernel=dict(name=kernel, h_over_dx=h_over_dx),
         viscosity=dict(name=viscosity, alpha=alpha, nu_m2s=nu),
         eos=dict(gamma=gamma),
-        walls=dict(name=walls, slip=slip, pressure_clamp=clamp, viscosity_factor=0.7),
+        walls=dict(name=walls, slip=slip, pressure_clamp=clamp, viscosity_factor=0.7, contact_distance_factor=contact),
         density_diffusion=dict(name=diffusion, delta=delta),
         density_reinit=dict(name=reinit),
         xsph=dict(epsilon=xsph),
@@ -153,8 +153,9 @@ def run_case(solver, seed=0, **particle_kw):
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
     gradients = fields[L.F_GRAD_RHO_X:L.F_GRAD_RHO_Y + 1].copy()
     rates = np.full((L.N_RATES, kind.size), np.nan)
+    pack = np.zeros((kind.size, L.N_PACK))
     nb = lists(fields, kind, n_active, cs, ce, params, options)
-    evaluate(fields, kind, n_active, *nb, params, options, rates)
+    evaluate(fields, kind, n_active, *nb, params, options, rates, pack)
     p, rho, ref = reference(fields, kind, n_active, ph, gradients)
     if options[L.O_DIFFUSION] == L.DIFF_ANTUONO:  # the gradients are kept for the next evaluation
         np.testing.assert_array_equal(fields[L.F_GRAD_RHO_X:L.F_GRAD_RHO_Y + 1, :n_active],
@@ -185,23 +186,31 @@ def test_rates_match_reference(kernel, viscosity, walls, diffusion, slip):
 
 @pytest.mark.parametrize("kernel", sorted(KERNELS))
 @pytest.mark.parametrize("walls", sorted(WALL_IDS))
-@pytest.mark.parametrize("variant", ["xsph", "no_clamp_gamma", "wide_h"])
+@pytest.mark.parametrize("variant", ["xsph", "no_clamp_gamma", "wide_h", "contact"])
 def test_rates_other_options(kernel, walls, variant):
-    if variant == "xsph":
+    if variant == "contact":  # the contact repulsion of dummy and dynamic walls (valley scenes), r_c = dx
+        solver = solver_config(kernel, "artificial", walls, "antuono", "no_slip", contact=1.0)
+    elif variant == "xsph":
         solver = solver_config(kernel, "laminar+artificial", walls, "molteni", "no_slip", xsph=0.5)
     elif variant == "no_clamp_gamma":
         solver = solver_config(kernel, "artificial", walls, "fourtakas", "free_slip", gamma=1.5, clamp=False)
     else:
         solver = solver_config(kernel, "laminar", walls, "fourtakas", "no_slip", h_over_dx=2.0, xsph=0.3)
     params, options, _, _ = scheme(solver)
-    assert options[L.O_XSPH] == int(variant != "no_clamp_gamma")
+    assert options[L.O_XSPH] == int(variant in ("xsph", "wide_h"))
+    assert options[L.O_WALL_CONTACT] == int(variant == "contact" and walls != "lennard_jones")
     fields, kind, n_active, rates, p, rho, ref = run_case(solver, seed=5)
     label = f"{kernel}/{walls}/{variant}"
     np.testing.assert_allclose(fields[L.F_P, :n_active], p, rtol=1e-11, atol=1e-11 * np.max(np.abs(p)),
                                err_msg=label + " pressure")
     assert_rates_match(rates, ref, n_active, label)
-    if variant != "no_clamp_gamma":
+    if variant in ("xsph", "wide_h"):
         assert np.max(np.abs(ref["xsph_x"])) > 0.0
+    if options[L.O_WALL_CONTACT]:  # some fluid particle is within the contact distance of a wall
+        x, y = fields[L.F_X, :n_active], fields[L.F_Y, :n_active]
+        f, w = kind[:n_active] == L.FLUID, kind[:n_active] == L.WALL
+        d = np.hypot(x[f][:, None] - x[w][None, :], y[f][:, None] - y[w][None, :])
+        assert np.any(d < params[L.P_CONTACT_R0])
     if variant == "no_clamp_gamma" and walls == "adami":
         assert np.any(p[kind[:n_active] == L.WALL] < 0.0)  # the clamp-off branch is exercised
 
@@ -231,8 +240,9 @@ def test_adami_wall_pressure_separately(clamp):
     assert np.any(p[wall] == 0.0) and np.any(p[wall] > 0.0)  # deep walls have no fluid neighbour
     # compute_rates alone on the same state
     rates = np.full((L.N_RATES, kind.size), np.nan)
+    pack = np.zeros((kind.size, L.N_PACK))
     nb = lists(fields, kind, n_active, cs, ce, params, options)
-    compute_rates(fields, kind, n_active, *nb, params, options, rates)
+    compute_rates(fields, kind, n_active, *nb, params, options, rates, pack)
     ref = naive.rates_reference(f[L.F_X], f[L.F_Y], f[L.F_VX], f[L.F_VY], rho, f[L.F_MASS], p, k, ph)
     assert_rates_match(rates, ref, n_active, f"adami clamp={clamp}")
 
@@ -254,8 +264,9 @@ def test_hydrostatic_column_physics():
     fields[L.F_MASS] = fields[L.F_RHO] * DX * DX  # particle volumes dx^2
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
     rates = np.zeros((L.N_RATES, kind.size))
+    pack = np.zeros((kind.size, L.N_PACK))
     nb = lists(fields, kind, n_active, cs, ce, params, options)
-    evaluate(fields, kind, n_active, *nb, params, options, rates)
+    evaluate(fields, kind, n_active, *nb, params, options, rates, pack)
     k = kind[:n_active]
     x, y = fields[L.F_X, :n_active], fields[L.F_Y, :n_active]
     interior = (k == L.FLUID) & (x > 3 * h) & (x < 14 * DX - 3 * h) & (y > 3 * h) & (y < top - 3 * h)
@@ -290,9 +301,10 @@ def test_antuono_diffusion_vanishes_for_a_linear_density_also_at_the_surface(ker
         fields[L.F_RHO, fluid] = RHO0 * (1.0 + 0.004 * fields[L.F_X, fluid] / DX - 0.003 * fields[L.F_Y, fluid] / DX)
         fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
         rates = np.zeros((L.N_RATES, kind.size))
+        pack = np.zeros((kind.size, L.N_PACK))
         nb = lists(fields, kind, n_active, cs, ce, params, options)
-        evaluate(fields, kind, n_active, *nb, params, options, rates)
-        evaluate(fields, kind, n_active, *nb, params, options, rates)
+        evaluate(fields, kind, n_active, *nb, params, options, rates, pack)
+        evaluate(fields, kind, n_active, *nb, params, options, rates, pack)
         k = kind[:n_active]
         fl = (k == L.FLUID) & (rates[L.R_NEIGHBOURS, :n_active] >= 3)
         if diffusion == "antuono":
@@ -318,8 +330,9 @@ def test_density_filters_match_reference(kernel, method, fs_reset):
     fields, kind, body = make_particles(2)
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
     rates = np.zeros((L.N_RATES, kind.size))
+    pack = np.zeros((kind.size, L.N_PACK))
     nb = lists(fields, kind, n_active, cs, ce, params, options)
-    evaluate(fields, kind, n_active, *nb, params, options, rates)
+    evaluate(fields, kind, n_active, *nb, params, options, rates, pack)
     f = fields[:, :n_active]
     k = kind[:n_active]
     rho_before = f[L.F_RHO].copy()
@@ -432,8 +445,9 @@ def test_dry_wall_skip_changes_nothing(walls):
         r2 = (fields[L.F_X, i] - fx) ** 2 + (fields[L.F_Y, i] - fy) ** 2
         assert r2.min() >= (2.0 * h) ** 2
     rates = np.full((L.N_RATES, n), np.nan)
+    pack = np.zeros((n, L.N_PACK))
     nb = lists(fields, kind, n_active, cs, ce, params, options)
-    evaluate(fields, kind, n_active, *nb, params, options, rates)
+    evaluate(fields, kind, n_active, *nb, params, options, rates, pack)
     p, rho, ref = reference(fields, kind, n_active, ph)
     assert_rates_match(rates, ref, n_active, f"dry skip {walls}")
     if walls == "adami":
@@ -467,8 +481,9 @@ def test_fixed_wall_force_sums_skipped_without_changing_the_fluid():
     wall = kind[:n_active] == L.WALL
     assert np.all(fields[L.F_DRY, :n_active][wall] > 0.0) and np.any(fields[L.F_DRY, :n_active] == 2.0)
     rates = np.full((L.N_RATES, n), np.nan)
+    pack = np.zeros((n, L.N_PACK))
     nb = lists(fields, kind, n_active, cs, ce, params, options)
-    evaluate(fields, kind, n_active, *nb, params, options, rates)
+    evaluate(fields, kind, n_active, *nb, params, options, rates, pack)
     p, rho, ref = reference(fields, kind, n_active, ph)
     fl = kind[:n_active] == L.FLUID
     for name, row in ROWS.items():

@@ -283,7 +283,7 @@ def rebuild_neighbours(fields, kind, body, pid, sort_scratch, int_scratch, cell_
 
 
 @njit(cache=True)
-def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, flags, cell_start, cell_end,
+def run_steps(fields, kind, body, pid, rates, pack, sort_scratch, int_scratch, work, flags, cell_start, cell_end,
               cell_fluid, order, nbr, nbr_fluid, nbr_wall, params, options, scalars, t_stop, max_steps):
     """Advance until scalars[S_TIME] >= t_stop or ``max_steps`` steps; returns the number of steps taken.
 
@@ -315,7 +315,7 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
                 break
         save_start_of_step(fields, n_active)
         capped_before = scalars[S_DT_CAPPED_STEPS]
-        evaluate(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates)
+        evaluate(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates, pack)
         dt = stable_time_step(fields, kind, rates, n_active, params, options)
         if params[P_DT_FIXED] > 0.0:
             if params[P_DT_FIXED] > dt:
@@ -339,7 +339,7 @@ def run_steps(fields, kind, body, pid, rates, sort_scratch, int_scratch, work, f
                 restore_start_of_step(fields, n_active)
                 scalars[S_DT_CAPPED_STEPS] = capped_before
                 break
-        evaluate(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates)
+        evaluate(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates, pack)
         corrector_stage(fields, kind, body, rates, n_active, dt, params, options)
         if params[P_DAMP_RATE] > 0.0:
             damp_velocities(fields, kind, n_active, params, dt)

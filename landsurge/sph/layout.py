@@ -46,6 +46,9 @@ N_SORTED_FIELDS = 8
 N_SORTED_FIELDS_GRADIENTS = 10
 # fields carried by a re-sort in the middle of a step (the start-of-step copies included)
 N_STEP_FIELDS = 15
+# columns of the pair loop's packed copy (rates.compute_rates: particle j's x, y, vx, vy, rho, m, p/rho^2, m/rho,
+# density gradient x, y side by side, so a neighbour's values come from one or two cache lines)
+N_PACK = 10
 
 # rows of the per-particle rate array
 R_DRHO = 0

@@ -133,8 +133,70 @@ def repulsion(r0, r, r2, strength, p1, p2, on_wall, m_other, m_self):
     return f
 
 
+@njit(cache=True, inline="always", fastmath=True, error_model="numpy")
+def wendland_fluid_pairs(i, n_pairs, nbr, pk, xi, yi, vxi, vyi, rhoi, pri, gxi, gyi, h, inv_h, support2, grad_norm,
+                         eta2, art_coef, lam_coef, diff_coef, hydro_coeff, gx, gy, anto_flag, xsph_coef, mu_scale,
+                         mu_cap, full):
+    """The fluid-fluid sums of fluid particle i over nbr[i, :n_pairs] with the Wendland C2 kernel, for
+    :func:`compute_rates` (the same equations, see there), in one loop without branches that LLVM compiles to
+    SIMD gathers.  pk[j] holds particle j's x, y, vx, vy, rho, m, p/rho^2, m/rho and density gradient, side by
+    side (one cache line or two per neighbour instead of ten).  ``full`` is a constant at each call: False
+    compiles the loop without the laminar viscosity, XSPH and Fourtakas terms (zero coefficients then), which
+    are a fifth of its arithmetic."""
+    anto_half = 0.5 * anto_flag
+    drho = ax = ay = xsph_x = xsph_y = div_r = m00 = m01 = m11 = bx = by = 0.0
+    vdt_q = n_neigh = 0
+    for k in range(n_pairs):
+        j = nbr[i, k]
+        dx = xi - pk[j, 0]
+        dy = yi - pk[j, 1]
+        r2 = dx * dx + dy * dy
+        inside = (r2 < support2) & (r2 > 1e-24)
+        q = math.sqrt(r2) * inv_h
+        a_w = 1.0 - 0.5 * q
+        a_w3 = a_w * a_w * a_w
+        grad = grad_norm * -5.0 * a_w3 if inside else 0.0
+        mj = pk[j, 5]
+        rhoj = pk[j, 4]
+        dvx = vxi - pk[j, 2]
+        dvy = vyi - pk[j, 3]
+        vdotr = dvx * dx + dvy * dy
+        drho += mj * vdotr * grad
+        inv_r2 = 1.0 / (r2 + eta2)
+        mu_term = h * vdotr * inv_r2
+        inv_rho_sum = 1.0 / (rhoi + rhoj)
+        pij = pri + pk[j, 6]
+        pij -= art_coef * mu_term * inv_rho_sum if vdotr < 0.0 else 0.0
+        ax -= mj * pij * grad * dx
+        ay -= mj * pij * grad * dy
+        abs_mu = min(abs(mu_term), mu_cap) if inside else 0.0
+        vdt_q = max(vdt_q, np.int64(abs_mu * mu_scale))
+        vol_j = pk[j, 7]
+        div_r -= vol_j * grad * r2
+        n_neigh += 1 if inside else 0
+        drho_ij = rhoi - rhoj
+        psi = drho_ij - anto_half * ((gxi + pk[j, 8]) * dx + (gyi + pk[j, 9]) * dy)
+        fv = grad * vol_j * anto_flag
+        m00 -= fv * dx * dx
+        m01 -= fv * dx * dy
+        m11 -= fv * dy * dy
+        bx -= drho_ij * fv * dx
+        by -= drho_ij * fv * dy
+        if full:
+            psi -= hydro_coeff * (gx * dx + gy * dy)
+            lam = lam_coef * mj * grad * r2 * inv_r2 * inv_rho_sum
+            ax += lam * dvx
+            ay += lam * dvy
+            w_xsph = a_w3 * a_w * (2.0 * q + 1.0) if inside else 0.0
+            coef = xsph_coef * mj * inv_rho_sum * w_xsph
+            xsph_x -= coef * dvx
+            xsph_y -= coef * dvy
+        drho += diff_coef * psi * grad * r2 * inv_r2 * vol_j
+    return drho, ax, ay, xsph_x, xsph_y, div_r, vdt_q, n_neigh, m00, m01, m11, bx, by
+
+
 @njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
-def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates):
+def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates, pk):
     """Density and velocity rates of all particles (Gomez-Gesteira et al. 2010, J. Hydraul. Res. 48 sup1, eqs. 1-2).
 
     Fluid particle i:
@@ -173,8 +235,11 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
     without branches over the contiguous first part of its neighbour list, which LLVM compiles to SIMD
     gathers: the terms a scene leaves off enter with zero coefficients, the pairs beyond 2h with zero kernel
     gradient, and the time-step term max |mu_ij| is taken over integers (|mu| in units of c0 / 2^40, rounded
-    up: a maximum over floats keeps LLVM from vectorizing).  The same pairs with other kernels, the fluid-wall
-    pairs (Lennard-Jones, contact, wall viscosity) and the sums of wall particles run in the general loop.
+    up: a maximum over floats keeps LLVM from vectorizing); its neighbours' values come from a packed copy ``pk``
+    (one row per particle, filled here).  Without laminar viscosity, XSPH and the Fourtakas term (the default)
+    the loop is compiled without them.  The same pairs with other kernels, the fluid-wall pairs (Lennard-Jones,
+    contact, wall viscosity) and the sums of wall particles run in the general loop (a loop like this one for
+    the fluid-wall pairs was measured no faster: they are 1-2 % of a fluid particle's list entries).
     """
     h = params[P_H]
     inv_h = 1.0 / h
@@ -216,10 +281,11 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
     diff_coef = 2.0 * delta_hc0 if diffusion != DIFF_NONE else 0.0
     hydro_coeff = rho_h_coeff if hydrostatic_diffusion else 0.0
     anto_flag = 1.0 if renormalised_diffusion else 0.0
-    anto_half = 0.5 * anto_flag
     xsph_coef = 2.0 * w_norm if use_xsph else 0.0
     mu_scale = 1099511627776.0 / c0  # 2^40 / c0
     mu_cap = 1.0e6 * c0
+    # no laminar viscosity, XSPH or Fourtakas term: the SIMD loop is compiled without them
+    lean = lam_coef == 0.0 and xsph_coef == 0.0 and hydro_coeff == 0.0
     px = fields[F_X]
     py = fields[F_Y]
     pvx = fields[F_VX]
@@ -231,6 +297,17 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
     for i in prange(n_active):
         p_rho2[i] = fields[F_P, i] / (prho[i] * prho[i])
         pvol[i] = pmass[i] / prho[i]
+        if fast_kernel:
+            pk[i, 0] = px[i]
+            pk[i, 1] = py[i]
+            pk[i, 2] = pvx[i]
+            pk[i, 3] = pvy[i]
+            pk[i, 4] = prho[i]
+            pk[i, 5] = pmass[i]
+            pk[i, 6] = p_rho2[i]
+            pk[i, 7] = pvol[i]
+            pk[i, 8] = pgx[i]
+            pk[i, 9] = pgy[i]
     for i in prange(n_active):
         ki = kind[i]
         xi = px[i]
@@ -269,51 +346,17 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
             fast_hi = n_f
         else:
             g_hi = n_f
-        for k in range(fast_hi):
-            j = nbr[i, k]
-            dx = xi - px[j]
-            dy = yi - py[j]
-            r2 = dx * dx + dy * dy
-            inside = (r2 < support2) & (r2 > 1e-24)
-            q = math.sqrt(r2) * inv_h
-            a_w = 1.0 - 0.5 * q
-            a_w3 = a_w * a_w * a_w
-            grad = grad_norm * -5.0 * a_w3 if inside else 0.0
-            mj = pmass[j]
-            rhoj = prho[j]
-            dvx = vxi - pvx[j]
-            dvy = vyi - pvy[j]
-            vdotr = dvx * dx + dvy * dy
-            drho += mj * vdotr * grad
-            inv_r2 = 1.0 / (r2 + eta2)
-            mu_term = h * vdotr * inv_r2
-            inv_rho_sum = 1.0 / (rhoi + rhoj)
-            pij = pri + p_rho2[j]
-            pij -= art_coef * mu_term * inv_rho_sum if vdotr < 0.0 else 0.0
-            ax -= mj * pij * grad * dx
-            ay -= mj * pij * grad * dy
-            lam = lam_coef * mj * grad * r2 * inv_r2 * inv_rho_sum
-            ax += lam * dvx
-            ay += lam * dvy
-            abs_mu = min(abs(mu_term), mu_cap) if inside else 0.0
-            vdt_q = max(vdt_q, np.int64(abs_mu * mu_scale))
-            vol_j = pvol[j]
-            div_r -= vol_j * grad * r2
-            n_neigh += 1 if inside else 0
-            drho_ij = rhoi - rhoj
-            psi = (drho_ij - hydro_coeff * (gx * dx + gy * dy)
-                   - anto_half * ((gxi + pgx[j]) * dx + (gyi + pgy[j]) * dy))
-            fv = grad * vol_j * anto_flag
-            m00 -= fv * dx * dx
-            m01 -= fv * dx * dy
-            m11 -= fv * dy * dy
-            bx -= drho_ij * fv * dx
-            by -= drho_ij * fv * dy
-            drho += diff_coef * psi * grad * r2 * inv_r2 * vol_j
-            w_xsph = a_w3 * a_w * (2.0 * q + 1.0) if inside else 0.0
-            coef = xsph_coef * mj * inv_rho_sum * w_xsph
-            xsph_x -= coef * dvx
-            xsph_y -= coef * dvy
+        if fast_hi > 0:
+            if lean:
+                (drho, ax, ay, xsph_x, xsph_y, div_r, vdt_q, n_neigh, m00, m01, m11, bx, by) = wendland_fluid_pairs(
+                    i, fast_hi, nbr, pk, xi, yi, vxi, vyi, rhoi, pri, gxi, gyi, h, inv_h, support2, grad_norm,
+                    eta2, art_coef, lam_coef, diff_coef, hydro_coeff, gx, gy, anto_flag, xsph_coef, mu_scale, mu_cap,
+                    False)
+            else:
+                (drho, ax, ay, xsph_x, xsph_y, div_r, vdt_q, n_neigh, m00, m01, m11, bx, by) = wendland_fluid_pairs(
+                    i, fast_hi, nbr, pk, xi, yi, vxi, vyi, rhoi, pri, gxi, gyi, h, inv_h, support2, grad_norm,
+                    eta2, art_coef, lam_coef, diff_coef, hydro_coeff, gx, gy, anto_flag, xsph_coef, mu_scale, mu_cap,
+                    True)
         if vdt_q > 0:
             visc_dt = (vdt_q + 1) / mu_scale
         for part in range(2):
@@ -407,13 +450,13 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
 
 
 @njit(cache=True)
-def evaluate(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates):
+def evaluate(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates, pack):
     """One full rate evaluation: pressures, wall pressures (Adami), rates; with Antuono's diffusion the
     density gradients the rates found are kept (F_GRAD_RHO_*) for the next evaluation."""
     compute_pressure(fields, kind, n_active, params)
     if options[O_WALL] == WALL_ADAMI:
         adami_wall_pressure(fields, kind, n_active, nbr, nbr_fluid, params, options)
-    compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates)
+    compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates, pack)
     if options[O_DIFFUSION] == DIFF_ANTUONO:
         keep_gradients(fields, n_active, rates)
 

@@ -41,6 +41,7 @@ class WaterSolver:
         self.body = np.ascontiguousarray(body, dtype=np.int64).copy()
         self.pid = np.arange(n, dtype=np.int64)
         self.rates = np.zeros((L.N_RATES, n))
+        self.pack = np.zeros((n, L.N_PACK))  # the pair loop's packed copy (rates.wendland_fluid_pairs)
         self.sort_scratch = np.zeros((L.N_SORTED_FIELDS_GRADIENTS, n))
         self.int_scratch = np.zeros(n, dtype=np.int64)
         self.work = np.zeros(n)
@@ -73,7 +74,7 @@ class WaterSolver:
 
     def _run(self, t_stop: float, max_steps: int) -> int:
         """One call of the compiled loop (it may stop early for wider lists: see :meth:`advance`)."""
-        return int(run_steps(self.fields, self.kind, self.body, self.pid, self.rates, self.sort_scratch,
+        return int(run_steps(self.fields, self.kind, self.body, self.pid, self.rates, self.pack, self.sort_scratch,
                              self.int_scratch, self.work, self.flags, self.cell_start, self.cell_end,
                              self.cell_fluid, self.order, self.nbr, self.nbr_fluid, self.nbr_wall, self.params,
                              self.options, self.scalars, float(t_stop), int(max_steps)))
@@ -129,7 +130,8 @@ class WaterSolver:
             if largest <= self.nbr.shape[1]:
                 break
             self._widen_lists(largest)
-        evaluate(self.fields, self.kind, n_active, self.nbr, self.nbr_fluid, self.nbr_wall, p, o, self.rates)
+        evaluate(self.fields, self.kind, n_active, self.nbr, self.nbr_fluid, self.nbr_wall, p, o, self.rates,
+                 self.pack)
         self.scalars[S_LIST_VALID] = 0.0  # the arrays were re-sorted: the next step builds its lists again
 
     # ------------------------------------------------------------------ coupling
