@@ -137,9 +137,13 @@ def repulsion(r0, r, r2, strength, p1, p2, on_wall, m_other, m_self):
 def wendland_fluid_pairs(i, n_pairs, nbr, pk, xi, yi, vxi, vyi, rhoi, pri, gxi, gyi, h, inv_h, support2, grad_norm,
                          eta2, art_coef, lam_coef, diff_coef, hydro_coeff, gx, gy, anto_flag, xsph_coef, mu_scale,
                          mu_cap, full):
-    """The fluid-fluid sums of fluid particle i over nbr[i, :n_pairs] with the Wendland C2 kernel, for
-    :func:`compute_rates` (the same equations, see there), in one loop without branches that LLVM compiles to
-    SIMD gathers.  pk[j] holds particle j's x, y, vx, vy, rho, m, p/rho^2, m/rho and density gradient, side by
+    """The fluid-fluid sums of fluid particle i over nbr[i, :n_pairs] with the Wendland C2 kernel (Wendland 1995;
+    W = alpha_D (1 - q/2)^4 (2q + 1)), for :func:`compute_rates`, whose docstring gives each term: continuity and
+    momentum (Monaghan 1992, eq. 2.9; Gomez-Gesteira et al. 2010, eqs. 1-2), artificial viscosity (Monaghan
+    1992, eq. 4.2), laminar viscosity (Lo & Shao 2002, eq. 9), delta-SPH (Molteni & Colagrossi 2009, eq. 8, with
+    the Fourtakas et al. 2019 eq. 13 or the Antuono et al. 2010 correction), XSPH (Monaghan 1989, eq. 2.6) and
+    the free-surface divergence (Lee et al. 2008); in one loop without branches that LLVM compiles to SIMD
+    gathers.  pk[j] holds particle j's x, y, vx, vy, rho, m, p/rho^2, m/rho and density gradient, side by
     side (one cache line or two per neighbour instead of ten).  ``full`` is a constant at each call: False
     compiles the loop without the laminar viscosity, XSPH and Fourtakas terms (zero coefficients then), which
     are a fifth of its arithmetic."""
