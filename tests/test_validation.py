@@ -77,15 +77,15 @@ def test_zhou_dam_break_p1_plateau(zhou):
 
 @pytest.fixture(scope="module")
 def zhou_h120(tmp_path_factory):
-    """The Zhou dam break at H/dx = 120 (dx = 0.005 m, 28,800 water particles, 54,191 steps to 1.35 s, which covers
-    the plateau window to t sqrt(g/H) = 5.2): 36 min with both threads on this project's machine."""
+    """The Zhou dam break at H/dx = 120 (dx = 0.005 m, 28,800 water particles, 54,149 steps to 1.35 s, which covers
+    the plateau window to t sqrt(g/H) = 5.2): 13 min with both threads on this project's machine (2026-12-14)."""
     return run(tmp_path_factory, "dam_break_zhou", ["resolution.dx_m=0.005", "time.t_end_s=1.35"])
 
 
 @pytest.mark.validation
 def test_zhou_dam_break_targets_at_h_dx_120(zhou_h120):
-    """All three Zhou targets at H/dx = 120, the same tolerances (measured 2026-12-13: P1 onset 2.604, plateau
-    0.482 rho g H = -10.6 %, front 2.754 m)."""
+    """All three Zhou targets at H/dx = 120, the same tolerances (measured 2026-12-14: P1 onset 2.604, plateau
+    0.482 rho g H = -10.7 %, front 2.754 m; the largest density error 0.0419, the xfail below)."""
     out, result = zhou_h120
     assert result.summary["water_depth_over_dx"] >= 119.9
     onset, plateau, front = (zhou_measure(zhou_h120, prefix) for prefix in ("P1 onset", "P1 mean", "front at"))
