@@ -109,8 +109,8 @@ def test_zhou_dam_break_density_at_h_dx_120(zhou_h120):
 
 @pytest.fixture(scope="module")
 def zhou_h120_c2000(tmp_path_factory):
-    """The same run with c0 = sqrt(2000 g H), 1.41 times the default preset's: 75,336 steps, 57 min with both
-    threads on this project's machine."""
+    """The same run with c0 = sqrt(2000 g H), 1.41 times the default preset's: 75,322 steps, 18 min with both
+    threads on this project's machine (2026-12-14)."""
     return run(tmp_path_factory, "dam_break_zhou", ["resolution.dx_m=0.005", "time.t_end_s=1.35",
                                                     "solver.eos.sound_speed_coefficient=2000"])
 
