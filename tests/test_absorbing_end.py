@@ -58,12 +58,16 @@ def _late_rms(a, b, t, after=1.5):
     return float(np.sqrt(np.nanmean((a[:n][late] - b[:n][late]) ** 2)))
 
 
-def test_damping_zone_absorbs_the_reflection(channel_runs):
-    ref = channel_runs["long"][1]
+def _late_errors(runs, gauge, cases=("piston", "absorbing", "wall")):
+    """Late RMS difference of each case's record at ``gauge`` from the long channel's."""
+    ref = runs["long"][1]
     t = ref["time_s"].to_numpy()
+    return [_late_rms(runs[c][1][gauge].to_numpy(), ref[gauge].to_numpy(), t) for c in cases]
+
+
+def test_damping_zone_absorbs_the_reflection(channel_runs):
     for gauge in ("G1_m", "G2_m"):
-        damped = _late_rms(channel_runs["absorbing"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
-        wall = _late_rms(channel_runs["wall"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
+        damped, wall = _late_errors(channel_runs, gauge, ("absorbing", "wall"))
         assert damped < 0.7 * wall, (gauge, damped, wall)
 
 
@@ -71,12 +75,8 @@ def test_absorbing_piston_takes_out_the_reflection(channel_runs):
     """The end wall moving with the long-wave velocity of the water against it, u = eta sqrt(g/d) (active
     absorption), with no damping zone: measured late RMS differences from the long channel 0.0042 / 0.0036 m,
     against 0.0162 / 0.0133 m with the damping zone and 0.0278 / 0.0251 m with the bare wall (dx = 0.1 m)."""
-    ref = channel_runs["long"][1]
-    t = ref["time_s"].to_numpy()
     for gauge in ("G1_m", "G2_m"):
-        piston = _late_rms(channel_runs["piston"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
-        damped = _late_rms(channel_runs["absorbing"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
-        wall = _late_rms(channel_runs["wall"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
+        piston, damped, wall = _late_errors(channel_runs, gauge)
         assert piston < 0.35 * wall and piston < 0.5 * damped, (gauge, piston, damped, wall)
     s = channel_runs["piston"][0]
     assert s["status"] == "ok" and s["absorbing_end_active"] is True and s["piston_held_steps"] == 0
@@ -105,12 +105,8 @@ def test_absorbing_piston_takes_out_shorter_waves(deep_channel_runs):
     still takes out three quarters of the bare wall's reflection (in 1 m of water: 85 %).  At dx = 0.05 m (not
     run here: 5 minutes) it takes out less, 0.0188 / 0.0150 m against 0.0350 / 0.0207 and 0.0468 / 0.0273 m
     (ratios to the bare wall 0.40 / 0.55, above this test's 0.35; still below the damping zone's)."""
-    ref = deep_channel_runs["long"][1]
-    t = ref["time_s"].to_numpy()
     for gauge in ("G1_m", "G2_m"):
-        piston = _late_rms(deep_channel_runs["piston"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
-        damped = _late_rms(deep_channel_runs["absorbing"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
-        wall = _late_rms(deep_channel_runs["wall"][1][gauge].to_numpy(), ref[gauge].to_numpy(), t)
+        piston, damped, wall = _late_errors(deep_channel_runs, gauge)
         assert piston < 0.35 * wall and piston < 0.5 * damped, (gauge, piston, damped, wall)
     for s, _ in deep_channel_runs.values():
         assert s["status"] == "ok" and s["fluid_particles_removed"] == 0

@@ -350,7 +350,7 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
             fast_hi = n_f
         else:
             g_hi = n_f
-        if fast_hi > 0:
+        if fast_hi > 0:  # two calls, so that ``full`` is a compile-time constant in each inlined copy
             if lean:
                 (drho, ax, ay, xsph_x, xsph_y, div_r, vdt_q, n_neigh, m00, m01, m11, bx, by) = wendland_fluid_pairs(
                     i, fast_hi, nbr, pk, xi, yi, vxi, vyi, rhoi, pri, gxi, gyi, h, inv_h, support2, grad_norm,
