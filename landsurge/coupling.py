@@ -159,7 +159,8 @@ class CoupledLandslide:
 
     def _set_up_piston(self, scene, end, p):
         """The absorbing piston's parameters (engine.piston_velocity): the long-wave gain sqrt(g / d) and, for the
-        linear-wave gain, the time scale sqrt(d / g) of its frequency and the band of its extrema; eta from
+        linear-wave gain, the time scale sqrt(d / g) of its frequency, the band of its extrema and whether its
+        near field is taken out of eta; eta from
         the water within two spacings of the face, and its travel on the flat bed beyond x_m (half the damping
         zone inwards, damping_length_m less its own thickness outwards, before the bed's closing fillet)."""
         depth = scene.valley.water_level_m - scene.valley.end_bed_z_m
@@ -171,6 +172,8 @@ class CoupledLandslide:
         linear = end.piston_gain == "linear_wave"
         self.params[L.P_PISTON_TIME_SCALE] = math.sqrt(depth / scene.gravity_mps2) if linear else 0.0
         self.params[L.P_PISTON_EXTREMUM_BAND] = 0.1 * p.spacing
+        # and the piston's own near field taken out of the eta it reads (engine.piston_near_field)
+        self.params[L.P_PISTON_NEAR_FIELD] = 1.0 if linear and end.piston_near_field else 0.0
         # eta is measured from the water's own top at the face at the start (the lattice's top row, half a spacing
         # under the still level), so that water at rest gives eta = 0 and the piston stays put
         fluid_at_face = (p.kind == L.FLUID) & (p.x <= face) & (p.x >= face - 2.0 * p.spacing)

@@ -155,6 +155,10 @@ class AbsorbingEndConfig(Strict):
         "piston wavemaker's height-to-stroke ratio at the frequency omega of the wave at its face (from the "
         "extrema of eta): 0.82-1 times the long-wave velocity; 'long_wave': u = eta sqrt(g / d) at every frequency, "
         "too fast for waves short for the depth")
+    piston_near_field: bool = Field(
+        True, description="with piston_gain linear_wave: take the piston's own near field (the evanescent modes "
+        "of its uniform motion, E(kd) times its displacement from its mean position, linear wavemaker theory) out "
+        "of the eta it reads before the gain, from the wave's second crest or trough on; false reads eta as it is")
 
     @property
     def damped(self) -> bool:

@@ -212,7 +212,7 @@ def _omega_record(t, eta, band):
     from landsurge.sph.engine import N_SCALARS, piston_wave_omega, reset_piston_wave
     scalars = np.zeros(N_SCALARS)
     reset_piston_wave(scalars)
-    return np.array([piston_wave_omega(e, ti, scalars, band) for ti, e in zip(t, eta)])
+    return np.array([piston_wave_omega(e, ti, scalars, band, 0.0) for ti, e in zip(t, eta)])
 
 
 def test_piston_wave_frequency_from_the_extrema():
@@ -240,7 +240,7 @@ def test_piston_wave_frequency_from_the_extrema():
     assert np.allclose(_omega_record(t, eta, band=0.005)[t > 4.0], np.pi, rtol=0.03)
 
 
-def _packet_reflection(piston_gain, kd=1.6, dx=0.1, amplitude=0.04):
+def _packet_reflection(piston_gain, kd=1.6, dx=0.1, amplitude=0.04, near_field=True):
     """A linear wave packet (two wavelengths, sin^2 envelope, kd given, in 1 m of water), its particles'
     positions, velocities and pressures from linear theory (Dean & Dalrymple 1991, ch. 3), travels to the
     valley's end and back past a gauge; returns the RMS of the gauge's oscillation (its record less its running
@@ -269,7 +269,7 @@ def _packet_reflection(piston_gain, kd=1.6, dx=0.1, amplitude=0.04):
         d["valley"]["absorbing_end"] = {"x_m": x_end, "damping_length_m": 2.5, "damping_rate_per_s": 1e-6}
     else:
         d["valley"]["absorbing_end"] = {"x_m": x_end, "damping_length_m": 2.5, "active": True,
-                                        "piston_gain": piston_gain}
+                                        "piston_gain": piston_gain, "piston_near_field": near_field}
     d["solver"] = {}
     d["resolution"] = {"dx_m": dx}
     d["output"] = {"snapshot_times_s": [], "animation_frames": 0, "progress": False}
@@ -312,7 +312,9 @@ def _packet_reflection(piston_gain, kd=1.6, dx=0.1, amplitude=0.04):
 
 @pytest.fixture(scope="module")
 def packet_reflections():
-    return {case: _packet_reflection(case) for case in ("wall", "long_wave", "linear_wave")}
+    out = {case: _packet_reflection(case) for case in ("wall", "long_wave", "linear_wave")}
+    out["linear_wave_as_read"] = _packet_reflection("linear_wave", near_field=False)
+    return out
 
 
 def test_piston_reflects_less_with_the_linear_wave_gain(packet_reflections):
@@ -320,11 +322,96 @@ def test_piston_reflects_less_with_the_linear_wave_gain(packet_reflections):
     returns it whole, a piston at the long-wave velocity is 1.20 times too fast for it (a reflection coefficient
     of (1.20 - 1) / (1.20 + 1) = 0.09 in theory from the gain alone), the linear-wave gain omega / F(kd) is right
     for it.  Measured (dx = 0.1 m): reflected RMS 0.00492 m (wall), 0.00098 m (long-wave gain: 0.198 of the
-    wall's), 0.00087 m (linear-wave gain: 0.177); at dx = 0.05 m 0.165 and 0.145; a packet at kd = 0.8 (dx = 0.1
-    m) 0.108 and 0.084.  The part the gain does not explain, 0.08-0.15, is the piston's near field (the
-    evanescent modes its uniform motion makes, which the eta it reads includes) and the reading of eta from the
+    wall's), 0.00087 m (linear-wave gain, eta as read: 0.177), 0.00076 m (linear-wave gain with the near field
+    out, the default: 0.154); at dx = 0.05 m, eta as read, 0.165 and 0.145; a packet at kd = 0.8 (dx = 0.1 m)
+    0.108 and 0.084.  The part the gain does not explain is mostly the piston's near field (the evanescent
+    modes its uniform motion makes, which the eta it reads includes: next test) and the reading of eta from the
     water's top particle."""
     r = packet_reflections
     assert r["wall"] > 0.004  # the packet arrived and came back
     assert r["linear_wave"] < 0.2 * r["wall"] and r["long_wave"] < 0.25 * r["wall"]
     assert r["linear_wave"] < 0.95 * r["long_wave"], r
+
+
+def test_piston_reflects_less_with_its_near_field_taken_out(packet_reflections):
+    """Oracle: linear wavemaker theory.  The piston's uniform motion makes, besides its progressive wave,
+    evanescent modes that raise the water at its face by E(kd) times its displacement (engine.piston_near_field:
+    0.247 at kd = 1.6, against the progressive F = 1.461): read as part of the incident wave, they alone would
+    reflect E / F = 0.17 of it.  Taking them out of eta lowers the packet's reflection.  Measured (kd = 1.6): dx =
+    0.1 m 0.000869 m as read, 0.000756 m with the near field out (0.177 and 0.154 of the bare wall's), dx =
+    0.05 m 0.00122 and 0.00103 m; kd = 0.8, dx = 0.1 m 0.084 and 0.074.  Less than the 0.17 that theory puts on
+    it: a piston driven at a prescribed stroke in still water (kd = 1.6) shows the near field's part of eta 2.6
+    (dx = 0.1 m) and 1.7 (dx = 0.05 m) times the theory's, in phase with the displacement, while the progressive
+    part matches F within 1 %; the excess falls with the spacing (a wall effect on the top particle), and taking
+    it out as well reflected more (measured, not adopted)."""
+    r = packet_reflections
+    assert r["linear_wave"] < 0.93 * r["linear_wave_as_read"], r
+
+
+def _near_field_reference(kd, modes=400):
+    """The piston's evanescent modes at its face, summed from Dean & Dalrymple's coefficients (1991, sec. 6.2):
+    phi_n = C_n cos(k_n (z + d)) exp(-k_n x) with C_n = -U 4 sin(k_n d) / (k_n (2 k_n d + sin 2 k_n d)) for a
+    paddle velocity U = i omega X, eta = -(1 / g) d phi / dt; the roots of omega^2 = -g k_n tan(k_n d) by
+    bisection (scipy's brentq) in each ((n - 1/2) pi, n pi)."""
+    import math
+
+    from scipy.optimize import brentq
+
+    w2 = kd * math.tanh(kd)  # omega^2 d / g
+    total = 0.0
+    for n in range(1, modes + 1):
+        y = brentq(lambda y: y * math.tan(y) + w2, (n - 0.5) * math.pi + 1e-12, n * math.pi - 1e-15, xtol=1e-15)
+        c_per_velocity = 4.0 * math.sin(y) / (y * (2.0 * y + math.sin(2.0 * y)))  # -C_n k_n... per U d
+        # eta_n / X = -(omega^2 d / g) c cos(k_n d): U = i omega X, eta = -(i omega / g) C_n cos(k_n d)
+        total += -w2 * c_per_velocity * math.cos(y)
+    return total
+
+
+def test_piston_near_field_against_wavemaker_theory():
+    """Oracle: linear wavemaker theory, summed independently (400 modes, scipy's roots, the coefficients' own
+    form rather than the engine's tan-substituted one)."""
+    import math
+
+    from landsurge.sph.engine import piston_near_field
+    for kd in (0.1, 0.3, 0.8, 1.2, 1.6, 2.0, 2.4, 3.0, 3.5, 3.99):
+        omega_nd = math.sqrt(kd * math.tanh(kd))
+        assert piston_near_field(omega_nd) == pytest.approx(_near_field_reference(kd), rel=1e-5), kd
+    # in phase with the displacement, 0.026 / 0.247 of it at kd = 0.8 / 1.6, against the progressive wave's
+    # F = 0.794 / 1.461: a reflection of 0.033 / 0.17 if the absorber took it for the incident wave
+    assert piston_near_field(math.sqrt(0.8 * math.tanh(0.8))) == pytest.approx(0.02611, abs=1e-5)
+    assert piston_near_field(math.sqrt(1.6 * math.tanh(1.6))) == pytest.approx(0.24741, abs=1e-5)
+    # long waves: none, growing as (kd)^4; held beyond omega^2 d / g = 4 (kd = 4.0) at 1.1758
+    small = [piston_near_field(math.sqrt(kd * math.tanh(kd))) for kd in (0.05, 0.1)]
+    assert small[1] / small[0] == pytest.approx(16.0, rel=0.02)
+    assert piston_near_field(0.0) == 0.0
+    assert piston_near_field(2.0) == pytest.approx(1.1758, abs=1e-4)
+    assert piston_near_field(5.0) == piston_near_field(2.0) == piston_near_field(np.inf)
+
+
+def test_piston_mean_face_follows_the_oscillation_centre():
+    """A face oscillating about a drifting centre, its phase offset from eta's extrema (as the near field's
+    own part of eta offsets them): the mean from the last two extrema cancels the offset, the crest-to-crest
+    drift carries it on.  Oracle: the centre the face was built from."""
+    from landsurge.sph.engine import (N_SCALARS, S_PISTON_EXTREMA, piston_mean_face, piston_wave_omega,
+                                      reset_piston_wave)
+    scalars = np.zeros(N_SCALARS)
+    reset_piston_wave(scalars)
+    t = np.arange(0.0, 12.0, 0.001)
+    omega, drift, stroke, offset = np.pi, 0.004, 0.02, 0.4  # rad/s, m/s, m, rad
+    eta = np.where(t > 1.0, 0.05 * np.sin(omega * (t - 1.0)), 0.0)
+    centre = 6.0 - drift * t
+    face = centre + np.where(t > 1.0, stroke * np.sin(omega * (t - 1.0) - 0.5 * np.pi + offset), 0.0)
+    means, counts = [], []
+    for ti, e, f in zip(t, eta, face):
+        piston_wave_omega(e, ti, scalars, 0.005, f)
+        means.append(piston_mean_face(scalars, ti))
+        counts.append(scalars[S_PISTON_EXTREMA])
+    means, counts = np.array(means), np.array(counts)
+    ready = counts >= 3
+    assert ready[t > 4.0].all()
+    err = np.abs(means - centre)[ready]
+    assert err.max() < 0.02 * stroke, err.max()  # the offset alone would put it 0.39 x the stroke off
+    # one extremum: that extremum's face, off by stroke sin(offset) (and the drift over the band's confirmation lag)
+    one = counts == 1
+    first = np.argmax(one)
+    assert abs(means[first] - centre[first]) == pytest.approx(stroke * np.sin(offset), rel=0.1)

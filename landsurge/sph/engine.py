@@ -22,6 +22,7 @@ from .layout import (
     N_SORTED_FIELDS, N_SORTED_FIELDS_GRADIENTS, N_STEP_FIELDS, O_CELL_REACH, O_DIFFUSION, O_NCX, O_NCY, O_REINIT,
     O_REINIT_EVERY, O_VISCOSITY, P_C0, P_CELL, P_CFL, P_DT_FIXED, P_DT_MAX, P_H, P_NU, P_RHO0,
     P_DAMP_RATE, P_DAMP_X0, P_DAMP_X1, P_PISTON_BAND, P_PISTON_EXTREMUM_BAND, P_PISTON_FACE_OFFSET, P_PISTON_GAIN,
+    P_PISTON_NEAR_FIELD,
     P_PISTON_LEVEL, P_PISTON_TIME_SCALE, P_PISTON_XMAX, P_PISTON_XMIN, P_SKIN, PISTON_BODY, WALL, P_XMAX, P_XMIN,
     P_YMAX, P_YMIN, R_AX, R_AY, R_VISC_DT,
     REINIT_NONE, REMOVED, STATUS_DENSITY, STATUS_DT_COLLAPSE, STATUS_NONFINITE, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL,
@@ -67,7 +68,14 @@ S_PISTON_EXT_T = 27
 S_PISTON_LAST_EXT_T = 28
 S_PISTON_HALF_PERIOD = 29
 S_PISTON_PREVIOUS_HALF_PERIOD = 30
-N_SCALARS = 31
+# the piston's face at eta's running extreme, at its last confirmed extremum and at the one before, and the number
+# of extrema confirmed: the mean position about which the face oscillates (for its near field)
+S_PISTON_EXT_FACE = 31
+S_PISTON_LAST_EXT_FACE = 32
+S_PISTON_PREVIOUS_EXT_FACE = 33
+S_PISTON_THIRD_EXT_FACE = 34
+S_PISTON_EXTREMA = 35
+N_SCALARS = 36
 
 
 @njit(cache=True)
@@ -214,14 +222,62 @@ def piston_transfer_factor(omega_nd):
     return min(omega_nd / height_per_stroke, 1.0)
 
 
+@njit(cache=True)
+def piston_near_field(omega_nd):
+    """Elevation of a piston's near field at its face per unit displacement of the piston into the water, for a
+    wave of frequency omega (``omega_nd`` = omega sqrt(d/g)).  A piston's uniform velocity over the depth makes,
+    besides the progressive wave, the evanescent modes phi_n ~ cos(k_n (z + d)) exp(-k_n x), with k_n the real
+    roots of omega^2 = -g k_n tan(k_n d) (n = 1, 2, ...; Dean & Dalrymple 1991, Water Wave Mechanics, sec. 6.2,
+    eqs. 6.11-6.15, the piston's coefficients C_n).  At the face (x = 0) they raise the water by
+    eta_ev = X sum_n 4 sin^2(k_n d) / (2 k_n d + sin 2 k_n d), X the displacement, in phase with it (a quarter
+    period from the progressive wave it makes, which is in phase with its velocity); the sum is the evanescent
+    counterpart of the progressive F(kd) = 4 sinh^2 kd / (sinh 2kd + 2kd), and an absorber that reads eta at its
+    face must take it out (Schaffer & Klopman 2000, J. Waterw. Port Coastal Ocean Eng. 126, sec. on the
+    near field).  Returns the sum: 0 for long waves (it grows as (kd)^4), 0.026 at kd = 0.8, 0.247 at kd = 1.6,
+    held at its kd = 4 value, 1.175, for shorter waves (where :func:`piston_transfer_factor` is capped too).
+    Forty modes, each root k_n d = n pi - delta by a bracketed Newton iteration on (n pi - delta) tan delta =
+    omega_nd^2, and the tail beyond them, omega_nd^4 / (pi^3 (40.5)^2), from delta ~ omega_nd^2 / (n pi)."""
+    w2 = min(omega_nd * omega_nd, 4.0)
+    if omega_nd <= 1e-6:
+        return 0.0
+    modes = 40
+    total = 0.0
+    for n in range(1, modes + 1):
+        npi = n * math.pi
+        lo = 0.0
+        hi = 0.5 * math.pi
+        delta = math.atan(w2 / npi)
+        for _ in range(60):
+            tn = math.tan(delta)
+            f = (npi - delta) * tn - w2  # increasing in delta on (0, pi/2)
+            if f > 0.0:
+                hi = delta
+            else:
+                lo = delta
+            step = f / (-tn + (npi - delta) * (1.0 + tn * tn))
+            new = delta - step
+            if not (lo < new < hi):
+                new = 0.5 * (lo + hi)
+            if abs(new - delta) < 1e-14:
+                delta = new
+                break
+            delta = new
+        y = npi - delta
+        total += 4.0 * math.sin(delta) ** 2 / (2.0 * y - math.sin(2.0 * delta))
+    return total + w2 * w2 / (math.pi ** 3 * (modes + 0.5) ** 2)
+
+
 def reset_piston_wave(scalars):
     """The start state of :func:`piston_wave_omega`: no direction, no reference value, no extremum, no period."""
     scalars[S_PISTON_DIR] = scalars[S_PISTON_HALF_PERIOD] = scalars[S_PISTON_PREVIOUS_HALF_PERIOD] = 0.0
     scalars[S_PISTON_EXT_T] = scalars[S_PISTON_LAST_EXT_T] = -1.0
+    scalars[S_PISTON_EXTREMA] = 0.0
+    scalars[S_PISTON_EXT_FACE] = scalars[S_PISTON_LAST_EXT_FACE] = scalars[S_PISTON_PREVIOUS_EXT_FACE] = 0.0
+    scalars[S_PISTON_THIRD_EXT_FACE] = 0.0
 
 
 @njit(cache=True)
-def piston_wave_omega(eta, t, scalars, band):
+def piston_wave_omega(eta, t, scalars, band, face):
     """The angular frequency of the wave at the piston from the extrema of eta.  eta departs from its first value
     by more than ``band`` as the first wave arrives; a crest (trough) is confirmed once eta has fallen (risen) by
     more than ``band`` from its running maximum (minimum), so that noise smaller than the band makes none.  The
@@ -245,10 +301,12 @@ def piston_wave_omega(eta, t, scalars, band):
             scalars[S_PISTON_DIR] = 1.0 if eta > ext else -1.0
             scalars[S_PISTON_EXT_VALUE] = eta
             scalars[S_PISTON_EXT_T] = t
+            scalars[S_PISTON_EXT_FACE] = face
             scalars[S_PISTON_LAST_EXT_T] = t
     elif (direction > 0.0 and eta > ext) or (direction < 0.0 and eta < ext):
         scalars[S_PISTON_EXT_VALUE] = eta  # a new running extreme
         scalars[S_PISTON_EXT_T] = t
+        scalars[S_PISTON_EXT_FACE] = face
     elif (direction > 0.0 and eta < ext - band) or (direction < 0.0 and eta > ext + band):
         turn = scalars[S_PISTON_EXT_T]  # the extreme is confirmed: a crest or a trough at its time
         since = turn - scalars[S_PISTON_LAST_EXT_T]
@@ -258,9 +316,14 @@ def piston_wave_omega(eta, t, scalars, band):
             scalars[S_PISTON_PREVIOUS_HALF_PERIOD] = scalars[S_PISTON_HALF_PERIOD]
             scalars[S_PISTON_HALF_PERIOD] = since
         scalars[S_PISTON_LAST_EXT_T] = turn
+        scalars[S_PISTON_THIRD_EXT_FACE] = scalars[S_PISTON_PREVIOUS_EXT_FACE]
+        scalars[S_PISTON_PREVIOUS_EXT_FACE] = scalars[S_PISTON_LAST_EXT_FACE]
+        scalars[S_PISTON_LAST_EXT_FACE] = scalars[S_PISTON_EXT_FACE]
+        scalars[S_PISTON_EXTREMA] += 1.0
         scalars[S_PISTON_DIR] = -direction
         scalars[S_PISTON_EXT_VALUE] = eta
         scalars[S_PISTON_EXT_T] = t
+        scalars[S_PISTON_EXT_FACE] = face
     if scalars[S_PISTON_DIR] == 0.0:
         return 0.0
     since = scalars[S_PISTON_EXT_T] - scalars[S_PISTON_LAST_EXT_T]  # to the running extreme: no confirmation lag
@@ -275,6 +338,25 @@ def piston_wave_omega(eta, t, scalars, band):
 
 
 @njit(cache=True)
+def piston_mean_face(scalars, t):
+    """The position about which the piston's face oscillates, at time t, from its positions at the last three
+    extrema of eta (f1 the last, at t1; f2 and f3 a half and a whole period earlier): (f1 + f2) / 2 at t1 - H1 / 2
+    (a crest's and a trough's: the part of the oscillation still there at eta's extrema cancels), carried on to t
+    at the drift from crest to crest, (f1 - f3) / (H1 + H2); f1 alone after the first extremum."""
+    f1 = scalars[S_PISTON_LAST_EXT_FACE]
+    n = scalars[S_PISTON_EXTREMA]
+    if n < 2.0:
+        return f1
+    h1 = scalars[S_PISTON_HALF_PERIOD]
+    mean = 0.5 * (f1 + scalars[S_PISTON_PREVIOUS_EXT_FACE])
+    if n < 3.0:
+        return mean
+    h2 = scalars[S_PISTON_PREVIOUS_HALF_PERIOD]
+    drift = (f1 - scalars[S_PISTON_THIRD_EXT_FACE]) / (h1 + h2)
+    return mean + drift * min(t - (scalars[S_PISTON_LAST_EXT_T] - 0.5 * h1), 2.0 * h1)
+
+
+@njit(cache=True)
 def piston_velocity(fields, kind, body, n_active, params, scalars, t):
     """Active absorption by the valley's end wall (Schaffer & Klopman 2000, J. Waterw. Port Coastal Ocean Eng.
     126; the active wave absorption of DualSPHysics' piston, Altomare et al. 2017, Coast. Eng. 127): the wall
@@ -282,7 +364,10 @@ def piston_velocity(fields, kind, body, n_active, params, scalars, t):
     so the wave passes through the wall's face instead of reflecting.  G = sqrt(g / d) for long waves (the
     shallow-water form, eq. 7 of Schaffer & Klopman); with P_PISTON_TIME_SCALE > 0, G = omega / F(kd) for the
     frequency omega of the wave at the face from the extrema of eta (:func:`piston_wave_omega`,
-    :func:`piston_transfer_factor`), lower for waves short for the depth.
+    :func:`piston_transfer_factor`), lower for waves short for the depth; with P_PISTON_NEAR_FIELD > 0 as well, the
+    piston's own near field, E(kd) (mean face - face) (:func:`piston_near_field`, :func:`piston_mean_face`), is
+    taken out of eta first (Schaffer & Klopman 2000: an absorber reading eta at its face sees its own evanescent
+    modes too), from eta's second extremum on.
     eta is the highest fluid particle within P_PISTON_BAND in front of the face (its centre plus half a spacing,
     less the still level); the face is the piston particles' smallest x less half a spacing.  Held at its
     travel limits (the flat bed it runs on), where it stops moving outwards.  Sets the piston particles'
@@ -304,9 +389,15 @@ def piston_velocity(fields, kind, body, n_active, params, scalars, t):
         eta = top + params[P_PISTON_FACE_OFFSET] - params[P_PISTON_LEVEL]
         gain = params[P_PISTON_GAIN]
         if params[P_PISTON_TIME_SCALE] > 0.0:
-            omega = piston_wave_omega(eta, t, scalars, params[P_PISTON_EXTREMUM_BAND])
+            omega = piston_wave_omega(eta, t, scalars, params[P_PISTON_EXTREMUM_BAND], face)
             if omega > 0.0:
-                gain *= piston_transfer_factor(omega * params[P_PISTON_TIME_SCALE])
+                omega_nd = omega * params[P_PISTON_TIME_SCALE]
+                gain *= piston_transfer_factor(omega_nd)
+                if params[P_PISTON_NEAR_FIELD] > 0.0 and scalars[S_PISTON_EXTREMA] >= 2.0:
+                    # the piston's near field, E (mean - face) with mean - face its displacement into the water:
+                    # eta less it is the incident wave the gain is for; from the second extremum on (the period
+                    # from a quarter wave alone can be far too short, and E grows as (kd)^4)
+                    eta -= piston_near_field(omega_nd) * (piston_mean_face(scalars, t) - face)
         u = gain * eta
     if (face >= params[P_PISTON_XMAX] and u > 0.0) or (face <= params[P_PISTON_XMIN] and u < 0.0):
         u = 0.0

@@ -106,7 +106,8 @@ P_PISTON_FACE_OFFSET = 37  # face = the piston particles' smallest x - this (hal
 P_SKIN = 38  # Verlet skin: the neighbour lists hold every pair within 2h + P_SKIN
 P_PISTON_TIME_SCALE = 39  # sqrt(d / g) at the piston (omega sqrt(d/g) = sqrt(kd tanh kd)); 0: long-wave gain only
 P_PISTON_EXTREMUM_BAND = 40  # a crest or trough of eta at the piston counts once eta turned back by more than this
-N_PARAMS = 41
+P_PISTON_NEAR_FIELD = 41  # 1: eta less the piston's own near field (evanescent modes) before the gain; 0: eta as read
+N_PARAMS = 42
 PISTON_BODY = 2  # body id of the absorbing piston (the slide is body 1)
 
 # options: integer choices
