@@ -150,6 +150,26 @@ def test_soil_slide_bends_to_the_ground_and_keeps_its_mass():
     assert math.isclose(areas[0], a0, rel_tol=1e-6)  # on the straight slope: exact
 
 
+
+@pytest.mark.parametrize("kind", ["rigid", "soil"])
+def test_velocity_factors_are_the_central_differences_of_place(kind):
+    """Oracle: the three separate placements the factors are defined from.  (The soil slide places all three
+    path positions in one call; the numbers must be the same to the bit.)"""
+    path = GroundPath([(0, 40), (40, 0), (100, 0), (140, 20)], 15.0)
+    shape = SlideShape.polygon([(0, 0), (20, 0), (20, 2), (10, 5), (0, 4)])
+    body = SlideBody(shape, path, kind=kind, density_kgm3=1900.0, water_level_m=-10.0, water_density_kgm3=1000.0,
+                     gravity_mps2=G, n_slices=60)
+    rng = np.random.default_rng(3)
+    xi, eta = rng.uniform(0.0, 20.0, 200), rng.uniform(0.0, 4.0, 200)
+    for s in (0.0, 31.7, 50.0, path.length_m - 20.0):
+        ds = 1e-4 * body.length_m
+        (xm, zm), (x0, z0), (xp, zp) = (body.place(xi, eta, q) for q in (s - ds, s, s + ds))
+        expected = (x0, z0, (xp - xm) / (2 * ds), (zp - zm) / (2 * ds), (xp - 2 * x0 + xm) / (ds * ds),
+                    (zp - 2 * z0 + zm) / (ds * ds))
+        for got, want in zip(body.velocity_factors(xi, eta, s), expected):
+            np.testing.assert_array_equal(got, want)
+
+
 # ----------------------------------------------------------------------------- full chain: path -> body -> loads -> motion
 @pytest.mark.parametrize("kind", ["rigid", "soil"])
 @pytest.mark.parametrize("theta, mu", [(30.0, 0.2), (45.0, 0.0)])

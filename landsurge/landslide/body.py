@@ -202,9 +202,13 @@ class SlideBody:
         """X, dX/ds and d2X/ds2 of material points (central differences), so that a point's velocity is
         (dX/ds) v and its acceleration (dX/ds) a + (d2X/ds2) v^2."""
         ds = ds or 1e-4 * max(self.length_m, 1e-3)
-        xm, zm = self.place(xi, eta, s - ds)
-        x0, z0 = self.place(xi, eta, s)
-        xp, zp = self.place(xi, eta, s + ds)
+        if self.kind == "rigid":
+            xm, zm = self.place(xi, eta, s - ds)
+            x0, z0 = self.place(xi, eta, s)
+            xp, zp = self.place(xi, eta, s + ds)
+        else:  # the three positions in one call (the same arithmetic per point, a third of the Python per step)
+            x3, z3 = self.place(xi, eta, np.array([s - ds, s, s + ds])[:, None])
+            (xm, x0, xp), (zm, z0, zp) = x3, z3
         return (x0, z0, (xp - xm) / (2 * ds), (zp - zm) / (2 * ds),
                 (xp - 2 * x0 + xm) / (ds * ds), (zp - 2 * z0 + zm) / (ds * ds))
 
