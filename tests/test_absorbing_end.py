@@ -415,3 +415,78 @@ def test_piston_mean_face_follows_the_oscillation_centre():
     one = counts == 1
     first = np.argmax(one)
     assert abs(means[first] - centre[first]) == pytest.approx(stroke * np.sin(offset), rel=0.1)
+
+
+def _piston_wavemaker(kd, dx=0.1, stroke_amplitude=0.02, periods=6):
+    """The valley's end piston driven at a prescribed sinusoidal stroke X = A sin(omega t) into still water 1 m
+    deep (the absorbing gain off, the piston particles' velocity set each 0.002 s, ramped over the first
+    period).  Returns, per unit A, the parts of eta at the face (read as the absorber reads it) in phase with the
+    piston's velocity and with its displacement, and the wave amplitude a wavelength in front of the face, each
+    fitted over the last two periods (the ramped wave front has passed the gauge by then)."""
+    import math
+
+    from landsurge.coupling import CoupledLandslide
+    from landsurge.sph import layout as L
+    from landsurge.sph.diagnostics import surface_elevation
+
+    depth, g = 1.0, 9.81
+    omega = math.sqrt(g * kd / depth * math.tanh(kd))
+    period, wavelength = 2.0 * math.pi / omega, 2.0 * math.pi * depth / kd
+    x_end = 12.0 + 3.0 * wavelength  # the wave's reflection from the far end does not come back in the run
+    d = yaml.safe_load(study_path("wedge_slide").read_text())
+    d.pop("slide")
+    d["valley"] = {"profile_m": [[0.0, 1.6], [0.0, 0.0], [x_end + 6.0, 0.0], [x_end + 8.0, 1.4]],
+                   "water_level_m": depth, "corner_radius_m": 0.3,
+                   "absorbing_end": {"x_m": x_end, "damping_length_m": 2.5, "active": True}}
+    d["solver"] = {}
+    d["resolution"] = {"dx_m": dx}
+    d["output"] = {"snapshot_times_s": [], "animation_frames": 0, "progress": False}
+    model = CoupledLandslide(scene_from_dict(d, "wavemaker"))
+    sv, params, spacing = model.solver, model.params, model.particles.spacing
+    params[L.P_PISTON_GAIN] = 0.0  # no absorption: the piston moves as it is told
+    x_gauge = x_end - wavelength
+    t, h, rows = 0.0, 0.002, []
+    while t < periods * period:
+        piston = (sv.kind == L.WALL) & (sv.body == L.PISTON_BODY)
+        ramp = min(1.0, t / period)
+        sv.fields[L.F_VX, piston] = -stroke_amplitude * omega * math.cos(omega * t) * ramp  # into the water: -x
+        sv.fields[L.F_VY, piston] = 0.0
+        t += h
+        sv.advance(t)
+        f = sv.fields
+        piston = (sv.kind == L.WALL) & (sv.body == L.PISTON_BODY)
+        face = f[L.F_X, piston].min() - 0.5 * spacing
+        near = (sv.kind == L.FLUID) & (f[L.F_X] <= face) & (f[L.F_X] >= face - 2.0 * spacing)
+        rows.append((t, f[L.F_Y, near].max() + 0.5 * spacing - params[L.P_PISTON_LEVEL],
+                     surface_elevation(f, sv.kind, x_gauge, 2.0 * spacing) + 0.5 * spacing - depth))
+    assert sv.status_code == 0
+    tt, eta_face, eta_gauge = np.array(rows).T
+    late = tt > (periods - 2) * period
+    basis = np.c_[np.ones(late.sum()), np.sin(omega * tt[late]), np.cos(omega * tt[late])]
+    _, with_displacement, with_velocity = np.linalg.lstsq(basis, eta_face[late], rcond=None)[0] / stroke_amplitude
+    _, gs, gc = np.linalg.lstsq(basis, eta_gauge[late], rcond=None)[0] / stroke_amplitude
+    return with_velocity, with_displacement, math.hypot(gs, gc)
+
+
+@pytest.mark.parametrize("kd", [0.8, 1.6])
+def test_piston_wavemaker_makes_the_linear_theory_wave(kd):
+    """Oracle: linear wavemaker theory (Biesel & Suquet 1951; Dean & Dalrymple 1991, sec. 6.2).  A piston of
+    stroke amplitude A makes a progressive wave of amplitude F(kd) A, F = 4 sinh^2 kd / (sinh 2kd + 2kd), in
+    phase with its velocity at the face; its near field adds E(kd) A (engine.piston_near_field, E > 0: the water
+    piles up as it is pushed in) in phase with its displacement.  This tests the moving wall that the slide and
+    the piston use against the classic wavemaker result.  Measured (dx = 0.1 m, A = 0.02 m, periods 4-6): the
+    part in phase with the velocity 0.782 at kd = 0.8 (F = 0.794, -1.5 %) and 1.484 at kd = 1.6 (F = 1.461,
+    +1.5 %).  A wavelength out the wave is smaller, 0.703 and 1.190 (-11 % and -19 %), of the order of what the
+    artificial viscosity's damping of amplitude at the rate 2 nu k^2 (Lamb 1932, art. 348), nu = alpha h c0 / 8
+    = 0.025 m^2/s here (alpha 0.01, h 0.2 m, c0 99 m/s), takes over the time the wave needs to get there, a
+    wavelength at the group velocity: -10 % at kd = 0.8, -28 % at kd = 1.6.  SPH's own wave damping at this
+    spacing, not asserted here.
+    The displacement part at the face is larger than the theory's E, 0.131 against 0.026 (kd 0.8) and 0.623
+    against 0.247 (kd 1.6; 0.413 at dx = 0.05 m): the excess falls with the spacing (the top particle at a
+    moving wall), and taking it out in the absorber reflects more (README, "Model only what a scene needs")."""
+    import math
+
+    with_velocity, with_displacement, _ = _piston_wavemaker(kd)
+    height_per_stroke = 4.0 * math.sinh(kd) ** 2 / (math.sinh(2.0 * kd) + 2.0 * kd)
+    assert with_velocity == pytest.approx(height_per_stroke, rel=0.03)
+    assert with_displacement > 0.0
