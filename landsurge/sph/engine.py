@@ -228,12 +228,14 @@ def piston_near_field(omega_nd):
     wave of frequency omega (``omega_nd`` = omega sqrt(d/g)).  A piston's uniform velocity over the depth makes,
     besides the progressive wave, the evanescent modes phi_n ~ cos(k_n (z + d)) exp(-k_n x), with k_n the real
     roots of omega^2 = -g k_n tan(k_n d) (n = 1, 2, ...; Dean & Dalrymple 1991, Water Wave Mechanics, sec. 6.2,
-    eqs. 6.11-6.15, the piston's coefficients C_n).  At the face (x = 0) they raise the water by
+    the piston's coefficients C_n, from projecting the uniform paddle velocity on the modes cos(k_n (z + d)) with
+    their norms (2 k_n d + sin 2 k_n d) / (4 k_n), and eta = -(1/g) d phi / dt).  At the face (x = 0) they raise
+    the water by
     eta_ev = X sum_n 4 sin^2(k_n d) / (2 k_n d + sin 2 k_n d), X the displacement, in phase with it (a quarter
     period from the progressive wave it makes, which is in phase with its velocity); the sum is the evanescent
     counterpart of the progressive F(kd) = 4 sinh^2 kd / (sinh 2kd + 2kd), and an absorber that reads eta at its
-    face must take it out (Schaffer & Klopman 2000, J. Waterw. Port Coastal Ocean Eng. 126, sec. on the
-    near field).  Returns the sum: 0 for long waves (it grows as (kd)^4), 0.026 at kd = 0.8, 0.247 at kd = 1.6,
+    face must take it out (Schaffer & Klopman 2000, J. Waterw. Port Coastal Ocean Eng. 126, on the evanescent
+    field that an absorber reading eta at the paddle sees).  Returns the sum: 0 for long waves (it grows as (kd)^4), 0.026 at kd = 0.8, 0.247 at kd = 1.6,
     held at its kd = 4 value, 1.175, for shorter waves (where :func:`piston_transfer_factor` is capped too).
     Forty modes, each root k_n d = n pi - delta by a bracketed Newton iteration on (n pi - delta) tan delta =
     omega_nd^2, and the tail beyond them, omega_nd^4 / (pi^3 (40.5)^2), from delta ~ omega_nd^2 / (n pi)."""
