@@ -240,6 +240,21 @@ def test_piston_wave_frequency_from_the_extrema():
     assert np.allclose(_omega_record(t, eta, band=0.005)[t > 4.0], np.pi, rtol=0.03)
 
 
+def _flat_channel(name, x_end, dx, absorbing_end, depth=1.0):
+    """A coupled model of a flat channel ``depth`` deep without a slide, cut at x_end with ``absorbing_end``
+    (its flat bed continues 6 m beyond, then a bank): the packet's and the wavemaker's tank."""
+    from landsurge.coupling import CoupledLandslide
+
+    d = yaml.safe_load(study_path("wedge_slide").read_text())
+    d.pop("slide")
+    d["valley"] = {"profile_m": [[0.0, 1.6], [0.0, 0.0], [x_end + 6.0, 0.0], [x_end + 8.0, 1.4]],
+                   "water_level_m": depth, "corner_radius_m": 0.3, "absorbing_end": {"x_m": x_end, **absorbing_end}}
+    d["solver"] = {}
+    d["resolution"] = {"dx_m": dx}
+    d["output"] = {"snapshot_times_s": [], "animation_frames": 0, "progress": False}
+    return CoupledLandslide(scene_from_dict(d, name))
+
+
 def _packet_reflection(piston_gain, kd=1.6, dx=0.1, amplitude=0.04, near_field=True):
     """A linear wave packet (two wavelengths, sin^2 envelope, kd given, in 1 m of water), its particles'
     positions, velocities and pressures from linear theory (Dean & Dalrymple 1991, ch. 3), travels to the
@@ -247,7 +262,6 @@ def _packet_reflection(piston_gain, kd=1.6, dx=0.1, amplitude=0.04, near_field=T
     mean over one period) after the incident packet has passed, i.e. the reflected packet's."""
     import math
 
-    from landsurge.coupling import CoupledLandslide
     from landsurge.sph import layout as L
     from landsurge.sph.diagnostics import surface_elevation
     from landsurge.sph.engine import S_LIST_VALID
@@ -261,19 +275,11 @@ def _packet_reflection(piston_gain, kd=1.6, dx=0.1, amplitude=0.04, near_field=T
     x0, x1 = 1.0, 1.0 + 2.0 * wavelength
     x_gauge = x1 + 1.0
     x_end = x_gauge + wavelength + 2.0
-    d = yaml.safe_load(study_path("wedge_slide").read_text())
-    d.pop("slide")
-    d["valley"] = {"profile_m": [[0.0, 1.6], [0.0, 0.0], [x_end + 6.0, 0.0], [x_end + 8.0, 1.4]],
-                   "water_level_m": depth, "corner_radius_m": 0.3}
     if piston_gain == "wall":
-        d["valley"]["absorbing_end"] = {"x_m": x_end, "damping_length_m": 2.5, "damping_rate_per_s": 1e-6}
+        end = {"damping_length_m": 2.5, "damping_rate_per_s": 1e-6}
     else:
-        d["valley"]["absorbing_end"] = {"x_m": x_end, "damping_length_m": 2.5, "active": True,
-                                        "piston_gain": piston_gain, "piston_near_field": near_field}
-    d["solver"] = {}
-    d["resolution"] = {"dx_m": dx}
-    d["output"] = {"snapshot_times_s": [], "animation_frames": 0, "progress": False}
-    model = CoupledLandslide(scene_from_dict(d, "packet"))
+        end = {"damping_length_m": 2.5, "active": True, "piston_gain": piston_gain, "piston_near_field": near_field}
+    model = _flat_channel("packet", x_end, dx, end, depth)
     sv = model.solver
     f = sv.fields
     fluid = sv.kind == L.FLUID
@@ -425,7 +431,6 @@ def _piston_wavemaker(kd, dx=0.1, stroke_amplitude=0.02, periods=6):
     fitted over the last two periods (the ramped wave front has passed the gauge by then)."""
     import math
 
-    from landsurge.coupling import CoupledLandslide
     from landsurge.sph import layout as L
     from landsurge.sph.diagnostics import surface_elevation
 
@@ -433,15 +438,7 @@ def _piston_wavemaker(kd, dx=0.1, stroke_amplitude=0.02, periods=6):
     omega = math.sqrt(g * kd / depth * math.tanh(kd))
     period, wavelength = 2.0 * math.pi / omega, 2.0 * math.pi * depth / kd
     x_end = 12.0 + 3.0 * wavelength  # the wave's reflection from the far end does not come back in the run
-    d = yaml.safe_load(study_path("wedge_slide").read_text())
-    d.pop("slide")
-    d["valley"] = {"profile_m": [[0.0, 1.6], [0.0, 0.0], [x_end + 6.0, 0.0], [x_end + 8.0, 1.4]],
-                   "water_level_m": depth, "corner_radius_m": 0.3,
-                   "absorbing_end": {"x_m": x_end, "damping_length_m": 2.5, "active": True}}
-    d["solver"] = {}
-    d["resolution"] = {"dx_m": dx}
-    d["output"] = {"snapshot_times_s": [], "animation_frames": 0, "progress": False}
-    model = CoupledLandslide(scene_from_dict(d, "wavemaker"))
+    model = _flat_channel("wavemaker", x_end, dx, {"damping_length_m": 2.5, "active": True}, depth)
     sv, params, spacing = model.solver, model.params, model.particles.spacing
     params[L.P_PISTON_GAIN] = 0.0  # no absorption: the piston moves as it is told
     x_gauge = x_end - wavelength

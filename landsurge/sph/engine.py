@@ -235,8 +235,9 @@ def piston_near_field(omega_nd):
     period from the progressive wave it makes, which is in phase with its velocity); the sum is the evanescent
     counterpart of the progressive F(kd) = 4 sinh^2 kd / (sinh 2kd + 2kd), and an absorber that reads eta at its
     face must take it out (Schaffer & Klopman 2000, J. Waterw. Port Coastal Ocean Eng. 126, on the evanescent
-    field that an absorber reading eta at the paddle sees).  Returns the sum: 0 for long waves (it grows as (kd)^4), 0.026 at kd = 0.8, 0.247 at kd = 1.6,
-    held at its kd = 4 value, 1.175, for shorter waves (where :func:`piston_transfer_factor` is capped too).
+    field that an absorber reading eta at the paddle sees).  Returns the sum: 0 for long waves (it grows as
+    (kd)^4), 0.026 at kd = 0.8, 0.247 at kd = 1.6, held at its omega^2 d / g = 4 value, 1.176, for shorter waves
+    (where :func:`piston_transfer_factor` is capped too).
     Forty modes, each root k_n d = n pi - delta by a bracketed Newton iteration on (n pi - delta) tan delta =
     omega_nd^2, and the tail beyond them, omega_nd^4 / (pi^3 (40.5)^2), from delta ~ omega_nd^2 / (n pi)."""
     w2 = min(omega_nd * omega_nd, 4.0)
