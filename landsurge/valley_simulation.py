@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from matplotlib.path import Path as MplPath
 from scipy.spatial import cKDTree
 
 from .coupling import CoupledLandslide
@@ -20,6 +19,7 @@ from .output.files import atomic_path, atomic_write_text, write_summary_json, wr
 from .scene import Scene
 from .simulation import DIAGNOSTIC_COLUMNS, RunResult, Simulation, _progress_bar, divergence_status
 from .sph import layout as L
+from .sph.checks import count_fluid_in_cells, count_fluid_in_polygon
 
 # a surface particle counts for the water surface when this many fluid particles lie within 2 spacings
 # (isolated splash droplets do not make a wave crest)
@@ -84,17 +84,15 @@ class ValleySimulation(Simulation):
         f = s.kind == L.FLUID
         return s.fields[L.F_X, f], s.fields[L.F_Y, f]
 
-    def count_inside_slide(self, x, z) -> int:
+    def count_inside_slide(self) -> int:
+        """Fluid particles whose centre lies inside the slide's outline (compiled, over the solver's arrays)."""
         if self.model.body is None:
             return 0
         # the soil outline is curved: 32 points per edge keep the polygon within 1e-3 dx of it
         ox, oz = self.model.body.outline(self.model.dynamics.position_m, 32)
-        ox, oz = np.asarray(ox), np.asarray(oz)
-        box = (x > ox.min()) & (x < ox.max()) & (z > oz.min()) & (z < oz.max())
-        if not box.any():
-            return 0
-        return int(np.count_nonzero(MplPath(np.column_stack([ox, oz])).contains_points(
-            np.column_stack([x[box], z[box]]))))
+        s = self.solver
+        return int(count_fluid_in_polygon(s.fields, s.kind, np.ascontiguousarray(ox, dtype=np.float64),
+                                          np.ascontiguousarray(oz, dtype=np.float64)))
 
     def _build_ground_cells(self):
         """The discretised ground: the square cell of side dx around each ground wall particle (on the water's
@@ -118,17 +116,16 @@ class ValleySimulation(Simulation):
             self._ground_cells = None
             self._ground_tree = cKDTree(np.column_stack([gx, gz]))
 
-    def count_below_ground(self, x, z) -> int:
+    def count_below_ground(self) -> int:
         """Fluid particles whose centre lies inside the discretised ground (see _build_ground_cells)."""
         sp = self.particles.spacing
         if self._ground_cells is None:
+            x, z = self.fluid_xz()
             d, _ = self._ground_tree.query(np.column_stack([x, z]), p=np.inf, distance_upper_bound=0.5 * sp)
             return int(np.count_nonzero(np.isfinite(d)))
-        ix = np.floor((x - self._cell_origin[0]) / sp).astype(np.int64)
-        iz = np.floor((z - self._cell_origin[1]) / sp).astype(np.int64)
-        nx, nz = self._ground_cells.shape
-        ok = (ix >= 0) & (ix < nx) & (iz >= 0) & (iz < nz)
-        return int(np.count_nonzero(self._ground_cells[ix[ok], iz[ok]]))
+        s = self.solver
+        return int(count_fluid_in_cells(s.fields, s.kind, self._ground_cells, self._cell_origin[0],
+                                        self._cell_origin[1], sp))
 
     def sample_gauges(self, top, x, z, connected):
         """Surface elevation above still water at each gauge (from the surface profile), and the run-up."""
@@ -252,13 +249,12 @@ class ValleySimulation(Simulation):
                 run_time += time.perf_counter() - start
                 if dt <= 0.0:
                     break
-                x, z = self.fluid_xz()
-                below = self.count_below_ground(x, z)
+                below = self.count_below_ground()
                 if below and track["first_below"] is None:
                     track["first_below"] = s.time_s
                 track["below"] = max(track["below"], below)
                 if has_slide:
-                    self._track_slide(track, x, z)
+                    self._track_slide(track)
                 if bar is not None and s.n_steps % 50 == 0:
                     bar.update(s.time_s - bar.n)
                     bar.set_postfix_str(f"step {s.n_steps} dt {s.dt_s:.2e}s")
@@ -304,7 +300,7 @@ class ValleySimulation(Simulation):
         _, oz = self.model.body.outline(self.model.dynamics.position_m, 8)
         return float(np.min(oz)) <= self.level
 
-    def _track_slide(self, track, x, z):
+    def _track_slide(self, track):
         d = self.model.dynamics
         speed = abs(d.speed_mps)
         if speed > track["max_speed"]:
@@ -313,7 +309,7 @@ class ValleySimulation(Simulation):
         track["max_distance"] = max(track["max_distance"], d.position_m - self.scene.slide.start_s_m)
         if track["impact_speed"] is None and self._slide_touches_water():
             track["impact_speed"], track["impact_time"] = speed, d.time_s
-        inside = self.count_inside_slide(x, z)
+        inside = self.count_inside_slide()
         if inside and track["first_inside"] is None:
             track["first_inside"] = d.time_s
         track["inside"] = max(track["inside"], inside)

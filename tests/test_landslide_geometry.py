@@ -170,6 +170,46 @@ def test_velocity_factors_are_the_central_differences_of_place(kind):
             np.testing.assert_array_equal(got, want)
 
 
+
+def test_compiled_soil_placement_is_the_path_formula():
+    """Oracle: the soil placement written with the path's own numpy evaluations (base point, ground normal,
+    curvature averaged over the thickness, area-keeping height); the compiled loop must give the same numbers
+    to the bit, for arrays, broadcast path positions, scalars and positions beyond both ends of the path."""
+    path = GroundPath([(0, 40), (40, 0), (100, 0), (140, 20)], 15.0)
+    shape = SlideShape.polygon([(0, 0), (20, 0), (20, 2), (10, 5), (0, 4)])
+    body = SlideBody(shape, path, kind="soil", density_kgm3=1900.0, water_level_m=-10.0, water_density_kgm3=1000.0,
+                     gravity_mps2=G)
+
+    def reference(xi, eta, s):
+        sp = s + xi
+        bx, bz = path.point(sp)
+        nx, nz = path.normal(sp)
+        w = shape.thickness_m
+        kap = (path.tangent_angle(sp + 0.5 * w) - path.tangent_angle(sp - 0.5 * w)) / w
+        eta_world = 2.0 * eta / (1.0 + np.sqrt(np.maximum(1.0 - 2.0 * kap * eta, 0.0)))
+        return bx + eta_world * nx, bz + eta_world * nz
+
+    rng = np.random.default_rng(5)
+    xi, eta = rng.uniform(0.0, 20.0, 500), rng.uniform(0.0, 5.0, 500)
+    for s in (-30.0, 0.0, 17.3, 44.0, 60.0, 98.5, path.length_m - 5.0, path.length_m + 10.0):
+        for got, want in zip(body.place(xi, eta, s), reference(xi, eta, s)):
+            np.testing.assert_array_equal(got, want)
+    s3 = np.array([10.0, 45.0, 101.0])[:, None]
+    for got, want in zip(body.place(xi, eta, s3), reference(xi, eta, s3)):
+        assert got.shape == (3, 500)
+        np.testing.assert_array_equal(got, want)
+    x, z = body.place(20.0, 0.0, 45.0)
+    assert np.ndim(x) == 0 and (x, z) == tuple(float(v) for v in reference(np.float64(20.0), 0.0, 45.0))
+    # the outline's cached edge points are those of a fresh subdivision
+    t = np.linspace(0.0, 1.0, 8, endpoint=False)
+    n = shape.xi.size
+    oxi = np.concatenate([shape.xi[i] + t * (shape.xi[(i + 1) % n] - shape.xi[i]) for i in range(n)])
+    oeta = np.concatenate([shape.eta[i] + t * (shape.eta[(i + 1) % n] - shape.eta[i]) for i in range(n)])
+    for _ in range(2):
+        for got, want in zip(body.outline(52.0, 8), reference(oxi, oeta, 52.0)):
+            np.testing.assert_array_equal(got, want)
+
+
 # ----------------------------------------------------------------------------- full chain: path -> body -> loads -> motion
 @pytest.mark.parametrize("kind", ["rigid", "soil"])
 @pytest.mark.parametrize("theta, mu", [(30.0, 0.2), (45.0, 0.0)])

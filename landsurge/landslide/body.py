@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .dynamics import SlideLoads
 from .path import GroundPath
@@ -58,6 +59,47 @@ def clip_below(xs, zs, level):
             out_x.append(x1 + t * (x2 - x1))
             out_z.append(level)
     return np.asarray(out_x), np.asarray(out_z)
+
+
+@njit(cache=True, inline="always")
+def _path_piece(s, start_s, length_m):
+    """Piece index k and offset u of arc length s on the path (GroundPath._locate: s clamped to the path)."""
+    sc = min(max(s, 0.0), length_m)
+    k = start_s.size - 1
+    while k > 0 and start_s[k] > sc:
+        k -= 1
+    return k, sc - start_s[k]
+
+
+@njit(cache=True)
+def soil_points(xi, eta, s, start_s, x0, z0, phi0, curv, length_m, window, out_x, out_z):
+    """World (x, z) of soil-slide material points (xi[i], eta[i]) with the rear at path position s[i] (flat
+    arrays of one length; SlideBody.place for kind 'soil', the same arithmetic per point as its numpy form).
+
+    The base point is the path at s + xi: a straight piece is x0 + u (cos phi0, sin phi0), an arc of
+    curvature kappa x0 + ((sin(phi0 + kappa u) - sin phi0) / kappa, (cos phi0 - cos(phi0 + kappa u)) / kappa).
+    The point lies along the ground normal n = (-sin phi, cos phi), phi = phi0 + kappa u, at the height
+    eta' that keeps the material area, eta = eta' - kappa eta'^2 / 2, i.e. eta' = 2 eta / (1 + sqrt(1 - 2
+    kappa eta)) (the area element of normal-offset coordinates is (1 - kappa eta') d xi d eta'), with kappa
+    the curvature averaged over the window (the slide's thickness): (phi(s + w/2) - phi(s - w/2)) / w."""
+    for i in range(xi.size):
+        sp = s[i] + xi[i]
+        k, u = _path_piece(sp, start_s, length_m)
+        kap = curv[k]
+        if kap == 0.0:
+            bx = x0[k] + u * math.cos(phi0[k])
+            bz = z0[k] + u * math.sin(phi0[k])
+        else:
+            bx = x0[k] + (math.sin(phi0[k] + kap * u) - math.sin(phi0[k])) / kap
+            bz = z0[k] + (math.cos(phi0[k]) - math.cos(phi0[k] + kap * u)) / kap
+        phi = phi0[k] + kap * u
+        kp, up = _path_piece(sp + 0.5 * window, start_s, length_m)
+        km, um = _path_piece(sp - 0.5 * window, start_s, length_m)
+        kappa = ((phi0[kp] + curv[kp] * up) - (phi0[km] + curv[km] * um)) / window
+        root = math.sqrt(max(1.0 - 2.0 * kappa * eta[i], 0.0))
+        eta_world = 2.0 * eta[i] / (1.0 + root)
+        out_x[i] = bx + eta_world * -math.sin(phi)
+        out_z[i] = bz + eta_world * math.cos(phi)
 
 
 @dataclass(frozen=True)
@@ -131,6 +173,8 @@ class SlideBody:
         self.length_m = shape.length_m
         self.mass_kg = self.density_kgm3 * shape.area_m2
         self._frames = {}
+        self._curvature_window = max(shape.thickness_m, 1e-9)  # smoothed_curvature's window
+        self._outline_points = {}
         # slices: material strips of equal width with the shape's mean thickness over each strip
         n = max(int(n_slices), 1) if kind == "soil" else 1
         edges = np.linspace(0.0, self.length_m, n + 1)
@@ -182,20 +226,24 @@ class SlideBody:
         if self.kind == "rigid":
             xr, zr, tx, tz, nx, nz = self.frame(s)
             return xr + xi * tx + eta * nx, zr + xi * tz + eta * nz
-        sp = s + xi
-        bx, bz = self.path.point(sp)
-        nx, nz = self.path.normal(sp)
-        kap = self.smoothed_curvature(sp)
-        root = np.sqrt(np.maximum(1.0 - 2.0 * kap * eta, 0.0))
-        eta_world = 2.0 * eta / (1.0 + root)
-        return bx + eta_world * nx, bz + eta_world * nz
+        xi_b, eta_b, s_b = np.broadcast_arrays(xi, eta, np.asarray(s, dtype=float))
+        shape = xi_b.shape
+        xi_f, eta_f, s_f = (np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (xi_b, eta_b, s_b))
+        out_x = np.empty(xi_f.size)
+        out_z = np.empty(xi_f.size)
+        path = self.path
+        soil_points(xi_f, eta_f, s_f, path.piece_start_s, path.piece_x0, path.piece_z0, path.piece_phi0,
+                    path.piece_curvature, path.length_m, self._curvature_window, out_x, out_z)
+        if not shape:
+            return out_x[0], out_z[0]
+        return out_x.reshape(shape), out_z.reshape(shape)
 
     def smoothed_curvature(self, sp):
         """Curvature averaged over a window of the slide's thickness, (phi(s + w/2) - phi(s - w/2)) / w: a soil
         mass does not follow the ground's curvature on scales below its thickness, and the window average is
         continuous where the fillets start and end (the exact curvature jumps there, and with it the
         thickening of the layers, which would move material points by kappa eta^2 / 2 in one step)."""
-        w = max(self.shape.thickness_m, 1e-9)
+        w = self._curvature_window
         return (self.path.tangent_angle(sp + 0.5 * w) - self.path.tangent_angle(sp - 0.5 * w)) / w
 
     def velocity_factors(self, xi, eta, s, ds=None):
@@ -216,10 +264,14 @@ class SlideBody:
         """World polygon of the slide at s (counter-clockwise), edges subdivided for the soil slide."""
         xi, eta = self.shape.xi, self.shape.eta
         if self.kind == "soil":
-            n = xi.size
-            t = np.linspace(0.0, 1.0, samples_per_edge, endpoint=False)
-            xi = np.concatenate([xi[i] + t * (xi[(i + 1) % n] - xi[i]) for i in range(n)])
-            eta = np.concatenate([eta[i] + t * (eta[(i + 1) % n] - eta[i]) for i in range(n)])
+            key = int(samples_per_edge)
+            if key not in self._outline_points:  # the material points of the subdivided edges, once per count
+                n = xi.size
+                t = np.linspace(0.0, 1.0, key, endpoint=False)
+                self._outline_points[key] = (
+                    np.concatenate([xi[i] + t * (xi[(i + 1) % n] - xi[i]) for i in range(n)]),
+                    np.concatenate([eta[i] + t * (eta[(i + 1) % n] - eta[i]) for i in range(n)]))
+            xi, eta = self._outline_points[key]
         return self.place(xi, eta, s)
 
     def front_point(self, s):
