@@ -16,15 +16,16 @@ def scalings(exp, scene: Scene):
     """(time factor, value factor, time label, value label) of an experiment's dimensionless axes."""
     g = scene.gravity_mps2
     length = exp.length_scale_m
+    sym = exp.length_symbol
     if exp.time_scaling == "t*sqrt(g/L)":
-        tf, tl = math.sqrt(g / length), "t sqrt(g/L)"
+        tf, tl = math.sqrt(g / length), f"t sqrt(g/{sym})"
     else:
-        tf, tl = math.sqrt(2.0 * g / length), "t sqrt(2g/L)"
+        tf, tl = math.sqrt(2.0 * g / length), f"t sqrt(2g/{sym})"
     if exp.value_scaling == "p/(rho*g*L)":
-        vf, vl = 1.0 / (scene.water.density_kgm3 * g * length), "p / (rho g L)"
+        vf, vl = 1.0 / (scene.water.density_kgm3 * g * length), f"p / (rho g {sym})"
     else:
-        vf, vl = 1.0 / length, "x / L"
-    return tf, vf, f"{tl}  (L = {length:g} m)", vl
+        vf, vl = 1.0 / length, f"x / {sym}"
+    return tf, vf, f"{tl}  ({sym} = {length:g} m)", vl
 
 
 def experiment_in_si(exp, scene: Scene):

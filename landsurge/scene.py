@@ -317,6 +317,9 @@ class ExperimentConfig(Strict):
     value_scaling: Literal["p/(rho*g*L)", "x/L"] = "p/(rho*g*L)"
     where: Optional[dict[str, str]] = None
     label: str = "experiment"
+    length_symbol: str = Field("L", pattern=r"^[A-Za-z][A-Za-z0-9_]{0,7}$",
+                               description="the symbol the plot axes give length_scale_m (the scalings' L), "
+                                           "e.g. H for the water height, a for a column's width")
 
 
 class OutputConfig(Strict):

@@ -16,5 +16,5 @@ probes:
   - {name: front, kind: front}
 experiments:
   - {probe: front, dataset: martin_moyce_1952_front_n2sq2_table2.csv, time_column: T_front, value_column: Z,
-     length_scale_m: 1.0, time_scaling: "t*sqrt(2g/L)", value_scaling: "x/L", label: "Martin & Moyce (1952), Table 2"}
+     length_scale_m: 1.0, time_scaling: "t*sqrt(2g/L)", value_scaling: "x/L", label: "Martin & Moyce (1952), Table 2", length_symbol: a}
 output: {snapshot_interval_s: null}

@@ -16,7 +16,7 @@ probes:
   - {name: front, kind: front}
 experiments:
   - {probe: front, dataset: martin_moyce_1952_front_n2sq2_table2.csv, time_column: T_front, value_column: Z,
-     length_scale_m: 0.05715, time_scaling: "t*sqrt(2g/L)", value_scaling: "x/L", label: "Martin & Moyce (1952), Table 2"}
+     length_scale_m: 0.05715, time_scaling: "t*sqrt(2g/L)", value_scaling: "x/L", label: "Martin & Moyce (1952), Table 2", length_symbol: a}
   - {probe: front, dataset: koshizuka_oka_1996_front.csv, time_column: T, value_column: Z, where: {kind: experiment},
-     length_scale_m: 0.05715, time_scaling: "t*sqrt(2g/L)", value_scaling: "x/L", label: "Koshizuka & Oka (1996)"}
+     length_scale_m: 0.05715, time_scaling: "t*sqrt(2g/L)", value_scaling: "x/L", label: "Koshizuka & Oka (1996)", length_symbol: a}
 output: {snapshot_interval_s: 0.02}

@@ -20,8 +20,8 @@ probes:
 experiments:
   - {probe: P1, dataset: buchner_2002_pressure_P1.csv, time_column: t_sqrt_g_over_H,
      value_column: p_over_rho_g_H, length_scale_m: 0.6, time_scaling: "t*sqrt(g/L)",
-     value_scaling: "p/(rho*g*L)", label: "Buchner (2002)"}
+     value_scaling: "p/(rho*g*L)", label: "Buchner (2002)", length_symbol: H}
   - {probe: P2, dataset: buchner_2002_pressure_P2.csv, time_column: t_sqrt_g_over_H,
      value_column: p_over_rho_g_H, length_scale_m: 0.6, time_scaling: "t*sqrt(g/L)",
-     value_scaling: "p/(rho*g*L)", label: "Buchner (2002)"}
+     value_scaling: "p/(rho*g*L)", label: "Buchner (2002)", length_symbol: H}
 output: {snapshot_interval_s: 0.1}

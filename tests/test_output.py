@@ -332,3 +332,23 @@ def test_probe_plot_overlays_every_experiment_of_a_probe(tmp_path):
     image = mpimg.imread(png)[..., :3]
     red = (image[..., 0] > 0.75) & (image[..., 1] < 0.3) & (image[..., 2] < 0.3)
     assert red.sum() > 50
+
+
+def test_probe_axes_name_the_experiments_own_length_scale():
+    """Zhou's data are scaled by the water height H (the column is 2H long), Martin & Moyce's by the column
+    width a: the axes say so, with the same factors as the data files' headers."""
+    import math
+    from pathlib import Path
+
+    from landsurge.probe_plots import scalings
+    from landsurge.scene import load_scene
+
+    studies = Path(__file__).resolve().parent.parent / "studies"
+    zhou = load_scene(studies / "dam_break_zhou.yaml")
+    tf, vf, tl, vl = scalings(zhou.experiments[0], zhou)
+    assert (tl, vl) == ("t sqrt(g/H)  (H = 0.6 m)", "p / (rho g H)")
+    assert tf == pytest.approx(math.sqrt(9.81 / 0.6)) and vf == pytest.approx(1.0 / (1000.0 * 9.81 * 0.6))
+    mm = load_scene(studies / "dam_break_martin_moyce.yaml")
+    tf, vf, tl, vl = scalings(mm.experiments[0], mm)
+    assert (tl, vl) == ("t sqrt(2g/a)  (a = 0.05715 m)", "x / a")
+    assert tf == pytest.approx(math.sqrt(2.0 * 9.81 / 0.05715)) and vf == pytest.approx(1.0 / 0.05715)
