@@ -9,11 +9,13 @@ file, the field and the allowed range, and is raised before any work starts.
 from __future__ import annotations
 
 import copy
+import difflib
 import hashlib
 import json
 import math
 from importlib import resources
 from pathlib import Path
+import typing
 from typing import Literal, Optional
 
 import yaml
@@ -418,13 +420,43 @@ def apply_assignment(data: dict, parts: list[str], value) -> None:
     node[parts[-1]] = value
 
 
+def _model_at(loc) -> Optional[type]:
+    """The scene model whose field a location's last part names (list indices skipped), or None."""
+    model = Scene
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        field = model.model_fields.get(part) if model is not None else None
+        if field is None:
+            return None
+        model, stack = None, [field.annotation]
+        while stack:  # unwrap Optional[...], list[...] and unions down to a model class
+            ann = stack.pop()
+            if isinstance(ann, type) and issubclass(ann, BaseModel):
+                model = ann
+                break
+            stack.extend(typing.get_args(ann))
+    return model
+
+
+def _unknown_key_message(loc) -> str:
+    """'unknown key', with the closest allowed key and the allowed ones of that section."""
+    model = _model_at(loc)
+    if model is None or not loc or not isinstance(loc[-1], str):
+        return "unknown key"
+    allowed = sorted(model.model_fields)
+    close = difflib.get_close_matches(loc[-1], allowed, n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return f"unknown key{hint} (allowed: {', '.join(allowed)})"
+
+
 def format_validation_error(source: str, err: ValidationError) -> str:
     lines = [f"{source}: invalid scene"]
     for item in err.errors():
         loc = ".".join(str(p) for p in item["loc"]) or "(top level)"
         msg = item["msg"]
         if item["type"] == "extra_forbidden":
-            msg = "unknown key"
+            msg = _unknown_key_message(item["loc"])
         lines.append(f"  field {loc}: {msg} (got {item.get('input')!r})" if item["type"] != "missing"
                      else f"  field {loc}: required field missing")
     return "\n".join(lines)

@@ -28,6 +28,21 @@ def test_unknown_key_names_file_and_field(tmp_path):
     with pytest.raises(SceneError) as err:
         load_scene(path)
     assert "bad.yaml" in str(err.value) and "tank.lenght_m" in str(err.value) and "unknown key" in str(err.value)
+    # the closest key of that section, and the section's keys
+    assert "did you mean 'length_m'?" in str(err.value) and "(allowed: height_m, length_m, open_top)" in str(err.value)
+
+
+@pytest.mark.parametrize("override, hint", [
+    ("solver.walls.viscosity_fact=1", "field solver.walls.viscosity_fact: unknown key; did you mean 'viscosity_factor'?"),
+    ("water.blocks=[{x_min_m: 0, x_max_m: 1, y_min_m: 0, y_mx_m: 1}]", "field water.blocks.0.y_mx_m: unknown key; "
+     "did you mean 'y_max_m'?"),
+    ("nonsense=1", "field nonsense: unknown key (allowed: description, experiments,"),
+])
+def test_unknown_key_suggests_the_closest_allowed_key(override, hint):
+    """Nested sections and list items are found; a key far from every allowed one gets no guess."""
+    with pytest.raises(SceneError) as err:
+        load_scene(STUDIES / "still_tank.yaml", [override])
+    assert hint in str(err.value)
 
 
 def test_negative_size_names_range(tmp_path):
