@@ -104,11 +104,12 @@ def test_absorbing_piston_takes_out_shorter_waves(deep_channel_runs):
     against 0.8 in 1 m of water).  Measured late RMS differences from the long channel (dx = 0.1 m, gauges at
     2.5 / 3.0 m): piston 0.0076 / 0.0085 m (with the long-wave gain 0.0086 / 0.0084), damping zone 0.0238 /
     0.0218 m, bare wall 0.0358 / 0.0299 m, so it still takes out three quarters of the bare wall's reflection (in
-    1 m of water: 85 %).  At dx = 0.05 m (not run here: 5 minutes) it takes out less, 0.0198 / 0.0155 m (long-wave
-    gain 0.0188 / 0.0154) against 0.0333 / 0.0184 m (damping zone) and 0.0418 / 0.0276 m (bare wall), with a
-    floor of 0.0097 / 0.0069 m (the long channel against one cut at 11 m): ratios to the bare wall 0.47 / 0.56,
-    above this test's 0.35; still below the damping zone's.  The gain is not what limits it there: the wave
-    packet test below measures what the gain changes."""
+    1 m of water: 85 %).  The measure's own floor, the long channel against itself with the slide's start moved
+    by 1e-6 m, is 0.0025 / 0.0028 m at this spacing.  At dx = 0.05 m (not run here: 5 minutes) the piston gives
+    0.0198 / 0.0155 m (long-wave gain 0.0188 / 0.0154), the damping zone 0.0333 / 0.0184 m and the bare wall
+    0.0418 / 0.0276 m, but the same perturbation there moves the long channel by 0.0182-0.0233 / 0.0075-0.0150 m
+    (the splash where the slide reaches the bed amplifies it): the piston's residual is within that noise, so this
+    measure cannot resolve it at that spacing; the wave packet test below measures the piston's reflection."""
     for gauge in ("G1_m", "G2_m"):
         piston, damped, wall = _late_errors(deep_channel_runs, gauge)
         assert piston < 0.35 * wall and piston < 0.5 * damped, (gauge, piston, damped, wall)
