@@ -15,8 +15,7 @@ import json
 import math
 from importlib import resources
 from pathlib import Path
-import typing
-from typing import Literal, Optional
+from typing import Literal, Optional, get_args
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -435,7 +434,7 @@ def _model_at(loc) -> Optional[type]:
             if isinstance(ann, type) and issubclass(ann, BaseModel):
                 model = ann
                 break
-            stack.extend(typing.get_args(ann))
+            stack.extend(get_args(ann))
     return model
 
 
