@@ -4,7 +4,8 @@ A scene describes a tank (or, later, a valley profile), its water, the solver
 choices and the measurements.  Solver choices start from a named preset
 (``landsurge/presets/*.yaml``) and are overridden by the scene's ``solver``
 block and then by ``--set dotted.key=value`` options.  Every error names the
-file, the field and the allowed range, and is raised before any work starts.
+file, the field (and the ``--set`` option that set it) and the allowed range, and is raised before any work
+starts.  YAML is read refusing a key given twice.
 """
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ import difflib
 import hashlib
 import json
 import math
+import re
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Literal, Optional, get_args
@@ -402,11 +405,65 @@ class Scene(Strict):
 
 
 # ----------------------------------------------------------------------------- loading
+class DuplicateKeyError(yaml.constructor.ConstructorError):
+    """A key given twice in one YAML mapping: ``path`` is its dotted path (list items by index), ``first`` and
+    ``second`` the marks (line, column, 0-based) of the two keys."""
+
+    def __init__(self, path: str, first, second):
+        self.path, self.first, self.second = path, first, second
+        super().__init__(None, None, f"key {path} given twice (lines {first.line + 1} and {second.line + 1})", second)
+
+
+class UniqueKeyLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses a key given twice in one mapping: plain YAML keeps the last value
+    without a word, so a scene would run with a value its author may not have meant.  Keys merged in with
+    ``<<`` may be overridden, as YAML intends."""
+
+    def construct_document(self, node):
+        self._check_unique_keys(node, [], set())
+        return super().construct_document(node)
+
+    def _check_unique_keys(self, node, path: list[str], seen: set) -> None:
+        if id(node) in seen:  # an alias of a node already checked
+            return
+        seen.add(id(node))
+        if isinstance(node, yaml.SequenceNode):
+            for k, item in enumerate(node.value):
+                self._check_unique_keys(item, path + [str(k)], seen)
+            return
+        if not isinstance(node, yaml.MappingNode):
+            return
+        first_marks: dict = {}
+        for key_node, value_node in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
+                continue
+            try:
+                key = self.construct_object(key_node)
+                hash(key)
+            except Exception:  # noqa: BLE001 - a key that does not construct is reported by the construction
+                continue
+            here = path + [str(key)]
+            if key in first_marks:
+                raise DuplicateKeyError(".".join(here), first_marks[key], key_node.start_mark)
+            first_marks[key] = key_node.start_mark
+            self._check_unique_keys(value_node, here, seen)
+
+
+def load_yaml_text(text: str):
+    """YAML text as Python data, refusing duplicate keys (:class:`DuplicateKeyError`); used for every scene,
+    preset, ``--set`` value and table cell, so that no value is dropped silently."""
+    return yaml.load(text, Loader=UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+
+
 def load_preset(name: str) -> dict:
     path = resources.files("landsurge") / "presets" / f"{name}.yaml"
     if not path.is_file():
         raise SceneError(f"unknown preset {name!r}; allowed: default, seed")
-    return yaml.safe_load(path.read_text())
+    try:
+        return load_yaml_text(path.read_text())
+    except DuplicateKeyError as err:
+        raise SceneError(f"preset {name!r} ({path}): field solver.{err.path}: given twice, on lines "
+                         f"{err.first.line + 1} and {err.second.line + 1}") from None
 
 
 def deep_merge(base: dict, override: dict) -> dict:
@@ -419,18 +476,29 @@ def deep_merge(base: dict, override: dict) -> dict:
     return out
 
 
-def parse_assignment(text: str) -> tuple[list[str], object]:
-    """'solver.kernel.name=quadratic' -> (['solver', 'kernel', 'name'], 'quadratic'), value parsed as YAML."""
+def parse_assignment(text: str, label: str = "--set") -> tuple[list[str], object]:
+    """'solver.kernel.name=quadratic' -> (['solver', 'kernel', 'name'], 'quadratic'), value parsed as YAML;
+    ``label`` names where the assignment came from in errors."""
     if "=" not in text:
-        raise SceneError(f"--set {text!r}: expected dotted.key=value")
+        raise SceneError(f"{label} {text!r}: expected dotted.key=value")
     key, raw = text.split("=", 1)
     parts = [p for p in key.strip().split(".") if p]
     if not parts:
-        raise SceneError(f"--set {text!r}: empty key")
-    return parts, yaml.safe_load(raw) if raw.strip() else None
+        raise SceneError(f"{label} {text!r}: empty key")
+    if not raw.strip():
+        return parts, None
+    try:
+        return parts, load_yaml_text(raw)
+    except DuplicateKeyError as err:
+        raise SceneError(f"{label} {text!r}: field {'.'.join(parts)}.{err.path}: key given twice in the value") from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at character {mark.column + 1} of the value" if mark is not None else ""
+        reason = getattr(err, "problem", None) or " ".join(str(err).split())
+        raise SceneError(f"{label} {text!r}: the value is not valid YAML: {reason}{where}") from None
 
 
-def apply_assignment(data: dict, parts: list[str], value) -> None:
+def apply_assignment(data: dict, parts: list[str], value, label: str = "--set") -> None:
     node = data
     for part in parts[:-1]:
         child = node.get(part)
@@ -438,15 +506,15 @@ def apply_assignment(data: dict, parts: list[str], value) -> None:
             child = {}
             node[part] = child
         if not isinstance(child, dict):
-            raise SceneError(f"--set {'.'.join(parts)}: {part!r} is not a section")
+            raise SceneError(f"{label} {'.'.join(parts)}: {part!r} is not a section")
         node = child
     node[parts[-1]] = value
 
 
-def _model_at(loc) -> Optional[type]:
-    """The scene model whose field a location's last part names (list indices skipped), or None."""
+def _model_of(parts) -> Optional[type]:
+    """The scene model a location leads to (list indices skipped), or None where it leads to no model."""
     model = Scene
-    for part in loc[:-1]:
+    for part in parts:
         if isinstance(part, int):
             continue
         field = model.model_fields.get(part) if model is not None else None
@@ -462,6 +530,19 @@ def _model_at(loc) -> Optional[type]:
     return model
 
 
+def _model_at(loc) -> Optional[type]:
+    """The scene model whose field a location's last part names (list indices skipped), or None."""
+    return _model_of(loc[:-1])
+
+
+def _field_at(loc):
+    """The pydantic field a location names, or None (a list item, an unknown key)."""
+    if not loc or not isinstance(loc[-1], str):
+        return None
+    model = _model_at(loc)
+    return model.model_fields.get(loc[-1]) if model is not None else None
+
+
 def _unknown_key_message(loc) -> str:
     """'unknown key', with the closest allowed key and the allowed ones of that section."""
     model = _model_at(loc)
@@ -473,36 +554,184 @@ def _unknown_key_message(loc) -> str:
     return f"unknown key{hint} (allowed: {', '.join(allowed)})"
 
 
+def _allowed_range(loc) -> str:
+    """' (allowed 100 <= value <= 20000 kg/m^3)' from the bounds of the field at ``loc``; '' without bounds."""
+    from .table import bounds_text, unit_of
+
+    field = _field_at(loc)
+    if field is None:
+        return ""
+    numeric = [m for m in field.metadata if any(getattr(m, a, None) is not None for a in ("ge", "gt", "le", "lt"))]
+    text = bounds_text(numeric)
+    unit = unit_of(str(loc[-1]))
+    return f" (allowed {text}{' ' + unit if unit else ''})" if text else ""
+
+
+def _choices_of(loc, ctx: dict) -> str:
+    """The allowed choices of a Literal field, 'a, b, c' (pydantic's own list where the field is not found)."""
+    field = _field_at(loc)
+    stack = [field.annotation] if field is not None else []
+    while stack:
+        ann = stack.pop()
+        args = get_args(ann)
+        if args and all(isinstance(a, str) for a in args):
+            return ", ".join(args)
+        stack.extend(a for a in args if a is not type(None))
+    return str(ctx.get("expected", "")).replace("'", "")
+
+
+def _describe(value) -> str:
+    """A short description of a value's kind, for messages that must not echo a whole mapping or list."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true or false"
+    if isinstance(value, (int, float)):
+        return "a number"
+    if isinstance(value, str):
+        return f"text {_short(value)}"
+    if isinstance(value, dict):
+        keys = [str(k) for k in value]
+        shown = ", ".join(keys[:5]) + (", ..." if len(keys) > 5 else "")
+        return f"a mapping with {shown}" if keys else "an empty mapping"
+    if isinstance(value, (list, tuple)):
+        return f"a list of {len(value)} entries" if len(value) != 1 else "a list of 1 entry"
+    return type(value).__name__
+
+
+def _short(value, limit: int = 60) -> str:
+    """repr of a value, cut to about ``limit`` characters."""
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    return text[:limit - 4] + ("...'" if isinstance(value, str) else "...")
+
+
+def _got(value) -> str:
+    """The value a message shows: short scalars as written, mappings and lists by their kind."""
+    if isinstance(value, (dict, list, tuple)):
+        return _describe(value)
+    return _short(value)
+
+
+_NUMBER_ERRORS = {"float_parsing": "a number", "float_type": "a number", "int_parsing": "a whole number",
+                  "int_type": "a whole number", "int_from_float": "a whole number", "finite_number": "a finite number"}
+_BOUND_ERRORS = {"greater_than": ("gt", "greater than"), "greater_than_equal": ("ge", "greater than or equal to"),
+                 "less_than": ("lt", "less than"), "less_than_equal": ("le", "less than or equal to")}
+_STRUCTURE_ERRORS = {"model_type", "model_attributes_type", "dict_type", "mapping_type", "list_type", "tuple_type",
+                     "iterable_type"}
+
+
+def _field_message(item: dict) -> tuple[str, Optional[str]]:
+    """(what the field must be, the got-value text or None) of one pydantic error, in the field's own words."""
+    kind, loc, ctx, value = item["type"], item["loc"], item.get("ctx") or {}, item.get("input")
+    if kind == "missing":
+        return "required field missing", None
+    if kind == "extra_forbidden":
+        return _unknown_key_message(loc), _got(value)
+    if kind in _NUMBER_ERRORS:
+        return f"must be {_NUMBER_ERRORS[kind]}{_allowed_range(loc)}", _got(value)
+    if kind in _BOUND_ERRORS:
+        key, words = _BOUND_ERRORS[kind]
+        bound = ctx.get(key)
+        bound = f"{bound:g}" if isinstance(bound, (int, float)) else str(bound)
+        return f"must be {words} {bound}{_allowed_range(loc)}", _got(value)
+    if kind == "literal_error":
+        return f"must be one of: {_choices_of(loc, ctx)}", _got(value)
+    if kind in ("bool_parsing", "bool_type"):
+        return "must be true or false", _got(value)
+    if kind in ("string_type", "string_sub_type"):
+        return "must be text", _describe(value)
+    if kind == "string_pattern_mismatch":
+        return f"must match the pattern {ctx.get('pattern')}", _got(value)
+    if kind == "string_too_long":
+        return f"must have at most {ctx.get('max_length')} characters", _got(value)
+    if kind in ("too_short", "too_long"):
+        limit = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
+        words = "at least" if kind == "too_short" else "at most"
+        return f"must have {words} {limit} entries", _describe(value)
+    if kind in _STRUCTURE_ERRORS:
+        model = _model_of(loc)
+        if kind in ("list_type", "tuple_type", "iterable_type"):
+            return "must be a list", _describe(value)
+        keys = f" with {', '.join(model.model_fields)}" if model is not None else ""
+        return f"must be a mapping{keys}", _describe(value)
+    msg = item["msg"]
+    if kind in ("value_error", "assertion_error"):
+        msg = re.sub(r"^(Value|Assertion) error, ", "", msg)
+        # a model's own check names its fields in its text; its input is the whole section
+        return msg, None if isinstance(value, (dict, list, tuple)) else _got(value)
+    return msg[:1].lower() + msg[1:], _got(value)
+
+
 def format_validation_error(source: str, err: ValidationError) -> str:
+    """'SOURCE: invalid scene' and one line per problem: the field's dotted path, what it must be (its allowed
+    range or choices), and the value given (mappings and lists by their kind)."""
     lines = [f"{source}: invalid scene"]
     for item in err.errors():
         loc = ".".join(str(p) for p in item["loc"]) or "(top level)"
-        msg = item["msg"]
-        if item["type"] == "extra_forbidden":
-            msg = _unknown_key_message(item["loc"])
-        lines.append(f"  field {loc}: {msg} (got {item.get('input')!r})" if item["type"] != "missing"
-                     else f"  field {loc}: required field missing")
+        msg, got = _field_message(item)
+        lines.append(f"  field {loc}: {msg}" + (f" (got {got})" if got is not None else ""))
     return "\n".join(lines)
 
 
-def scene_from_dict(data: dict, source: str = "<scene>", overrides: Optional[list[str]] = None) -> Scene:
-    """Validate a scene mapping (preset merged, then ``overrides``) and check its geometry."""
+_FIELD_RE = re.compile(r"field ([A-Za-z0-9_.]+):")
+
+
+def name_override_origins(message: str, assignments: list[tuple[str, str]], label: str) -> str:
+    """A scene error's ``field X:`` parts say which assignment (``label``, e.g. --set) set X: '(from --set
+    X=V)' where the assignment set X or a section holding it (the last one given wins, as when applied), '(with
+    --set X.Y=V)' where the error is about a section the assignment changed."""
+
+    def annotate(match):
+        name = match.group(1)
+        setting = [text for key, text in assignments if name == key or name.startswith(key + ".")]
+        if setting:
+            return f"field {name} (from {label} {setting[-1]}):"
+        inside = [text for key, text in assignments if key.startswith(name + ".")]
+        if inside:
+            return f"field {name} (with {', '.join(f'{label} {t}' for t in inside)}):"
+        return match.group(0)
+
+    return _FIELD_RE.sub(annotate, message)
+
+
+def scene_from_dict(data: dict, source: str = "<scene>", overrides: Optional[list[str]] = None,
+                    override_source: Optional[str] = "--set") -> Scene:
+    """Validate a scene mapping (preset merged, then ``overrides``) and check its geometry.
+
+    An error about a field that an override set names the override, ``(from --set key=value)``, so that it is
+    not looked for in the file; ``override_source`` is that label (None: errors name only the field, for callers
+    that report the origin themselves, as the batch does with the table's row and column)."""
     if not isinstance(data, dict):
         raise SceneError(f"{source}: a scene must be a mapping of keys to values")
     data = copy.deepcopy(data)
+    label = override_source or "override"
+    assignments = []
     for text in overrides or []:
-        parts, value = parse_assignment(text)
-        apply_assignment(data, parts, value)
+        parts, value = parse_assignment(text, label)
+        apply_assignment(data, parts, value, label)
+        assignments.append((".".join(parts), text.strip()))
         # a spacing and a fidelity replace each other: the later assignment wins
         other = {("resolution", "dx_m"): "fidelity", ("resolution", "fidelity"): "dx_m"}.get(tuple(parts))
         if other is not None and value is not None and isinstance(data.get("resolution"), dict):
             data["resolution"].pop(other, None)
+    try:
+        return _validated_scene(data, source)
+    except SceneError as err:
+        if override_source is None or not assignments:
+            raise
+        raise SceneError(name_override_origins(str(err), assignments, override_source)) from None
+
+
+def _validated_scene(data: dict, source: str) -> Scene:
+    """The scene of a mapping with its overrides applied: preset merged, validated, geometry checked."""
     preset_name = data.get("preset", "default")
     if preset_name not in ("default", "seed"):
         raise SceneError(f"{source}: field preset: {preset_name!r} is not one of: default, seed")
     solver = data.get("solver") or {}
     if not isinstance(solver, dict):
-        raise SceneError(f"{source}: field solver: must be a mapping")
+        raise SceneError(f"{source}: field solver: must be a mapping (got {_describe(solver)})")
     data["solver"] = deep_merge(load_preset(preset_name), solver)
     res = data.get("resolution")
     if isinstance(res, dict) and res.get("dx_m") is not None and res.get("fidelity") is not None:
@@ -536,19 +765,26 @@ def resolve_fidelity(scene: Scene, source: str) -> Scene:
     return scene.model_copy(update={"resolution": ResolutionConfig.model_construct(dx_m=float(dx), fidelity=name)})
 
 
-def load_scene(path, overrides: Optional[list[str]] = None) -> Scene:
+def load_scene(path, overrides: Optional[list[str]] = None, override_source: Optional[str] = "--set") -> Scene:
+    """The validated scene of a YAML file with ``overrides`` (``dotted.key=value``) applied; errors name the
+    file, the field and what is allowed (and the override that set the field: see :func:`scene_from_dict`)."""
     path = Path(path)
     if not path.is_file():
         raise SceneError(f"{path}: scene file not found")
     try:
-        data = yaml.safe_load(path.read_text())
+        data = load_yaml_text(path.read_text())
+    except DuplicateKeyError as err:
+        raise SceneError(f"{path}: field {err.path}: given twice, on lines {err.first.line + 1} and "
+                         f"{err.second.line + 1} (a key may appear once in its section; YAML would keep only the "
+                         f"last value: remove one)") from None
     except yaml.YAMLError as err:
         raise SceneError(f"{path}: not valid YAML: {err}") from None
     # a prescribed-motion file is found next to the scene file
-    presc = ((data or {}).get("slide") or {}).get("prescribed") if isinstance(data, dict) else None
+    slide = data.get("slide") if isinstance(data, dict) else None
+    presc = slide.get("prescribed") if isinstance(slide, dict) else None
     if isinstance(presc, dict) and isinstance(presc.get("file"), str) and not Path(presc["file"]).is_absolute():
         presc["file"] = str((path.parent / presc["file"]).resolve())
-    return scene_from_dict(data, str(path), overrides)
+    return scene_from_dict(data, str(path), overrides, override_source)
 
 
 def check_geometry(scene: Scene, source: str) -> None:
@@ -602,8 +838,69 @@ def check_geometry(scene: Scene, source: str) -> None:
 SOIL_RADIUS_OVER_THICKNESS = 4.0
 
 
+#: particles a valley scene needs at least in its water depth and across its slide's thickness
+DEPTH_PARTICLES = 4.0
+THICKNESS_PARTICLES = 2.0
+
+
+@dataclass(frozen=True)
+class ValleyRanges:
+    """The allowed ranges of a valley scene's fields that its geometry sets, computed in one place:
+    :func:`check_valley` enforces them and the case-table template (``landsurge template``) states them."""
+
+    lowest_z_m: float                  # the profile's lowest ground point: water_level_m lies above it
+    end_z_m: tuple[float, float]       # z of the profile's two ends: water_level_m lies below both
+    profile_x_m: tuple[float, float]   # x of the profile's two ends: a gauge lies strictly between them
+    damping_start_x_m: Optional[float]  # with an absorbing end, a gauge lies at or before its damping zone
+    path_length_m: float               # arc length of the ground path (fillets included)
+    depth_m: float                     # still-water depth at the scene's level
+    slide_length_m: Optional[float]    # length of the slide's base along the ground
+    slide_thickness_m: Optional[float]
+
+    @property
+    def level_max_m(self) -> float:
+        """water_level_m < this: the lower end of the profile, so that the banks hold the water."""
+        return min(self.end_z_m)
+
+    @property
+    def start_s_max_m(self) -> Optional[float]:
+        """slide.start_s_m <= this: the slide's front stays on the profile (negative: the slide does not fit)."""
+        return None if self.slide_length_m is None else self.path_length_m - self.slide_length_m
+
+    @property
+    def dx_max_depth_m(self) -> float:
+        """resolution.dx_m <= this: at least DEPTH_PARTICLES particles in the water depth."""
+        return self.depth_m / DEPTH_PARTICLES
+
+    @property
+    def dx_max_thickness_m(self) -> Optional[float]:
+        """resolution.dx_m <= this: at least THICKNESS_PARTICLES particles across the slide."""
+        return None if self.slide_thickness_m is None else self.slide_thickness_m / THICKNESS_PARTICLES
+
+
+def valley_ranges(scene: Scene, path=None, shape=None) -> ValleyRanges:
+    """The geometric ranges of a valley scene (``path``: its GroundPath, ``shape``: its slide's SlideShape,
+    built here when not given)."""
+    from .landslide.path import GroundPath
+
+    valley = scene.valley
+    if path is None:
+        path = GroundPath(valley.profile_m, valley.corner_radius_m)
+    if shape is None and scene.slide is not None:
+        shape = slide_shape(scene.slide)
+    xs = [float(x) for x, _ in valley.profile_m]
+    zs = [float(z) for _, z in valley.profile_m]
+    end = valley.absorbing_end
+    return ValleyRanges(lowest_z_m=min(zs), end_z_m=(zs[0], zs[-1]), profile_x_m=(xs[0], xs[-1]),
+                        damping_start_x_m=None if end is None else float(end.damping_start_x_m),
+                        path_length_m=float(path.length_m), depth_m=float(valley.water_level_m - min(zs)),
+                        slide_length_m=None if shape is None else float(shape.length_m),
+                        slide_thickness_m=None if shape is None else float(shape.thickness_m))
+
+
 def check_valley(scene: Scene, source: str) -> None:
-    """Profile usable as a path, water held between its banks, slide on the profile and resolvable."""
+    """Profile usable as a path, water held between its banks, slide on the profile and resolvable, and a
+    prescribed-motion file that reads and keeps the slide on the profile."""
     from .landslide.path import GroundPath, PathError
     from .limits import check_memory
 
@@ -613,20 +910,23 @@ def check_valley(scene: Scene, source: str) -> None:
         path = GroundPath(valley.profile_m, valley.corner_radius_m)
     except PathError as err:
         raise SceneError(f"{source}: field valley.profile_m: {err}") from None
-    zs = [z for _, z in valley.profile_m]
+    slide = scene.slide
+    shape = slide_shape(slide) if slide is not None else None
+    ranges = valley_ranges(scene, path, shape)
     level = valley.water_level_m
-    if not (min(zs) < level < min(zs[0], zs[-1])):
+    low, (z_first, z_last) = ranges.lowest_z_m, ranges.end_z_m
+    if not (low < level < ranges.level_max_m):
         raise SceneError(f"{source}: field valley.water_level_m: {level} m must lie above the lowest ground point "
-                         f"({min(zs):g} m) and below both ends of the profile ({zs[0]:g} m, {zs[-1]:g} m), so that "
-                         f"the banks hold the water (allowed {min(zs):g} < water_level_m < {min(zs[0], zs[-1]):g})")
-    depth = level - min(zs)
+                         f"({low:g} m) and below both ends of the profile ({z_first:g} m, {z_last:g} m), so that "
+                         f"the banks hold the water (allowed {low:g} < water_level_m < {ranges.level_max_m:g})")
+    depth = ranges.depth_m
     end = valley.absorbing_end
+    x_first, x_last = ranges.profile_x_m
     if end is not None:
-        xs_all = [x for x, _ in valley.profile_m]
-        if not (xs_all[0] < end.damping_start_x_m and end.x_m < xs_all[-1]):
+        if not (x_first < end.damping_start_x_m and end.x_m < x_last):
             raise SceneError(f"{source}: field valley.absorbing_end: the damping zone [{end.damping_start_x_m:g}, "
-                             f"{end.x_m:g}] m must lie inside the profile (allowed {xs_all[0]:g} < x_m - "
-                             f"damping_length_m and x_m < {xs_all[-1]:g})")
+                             f"{end.x_m:g}] m must lie inside the profile (allowed {x_first:g} < x_m - "
+                             f"damping_length_m and x_m < {x_last:g})")
         if end.active and level - valley.end_bed_z_m < 4.0 * dx:
             raise SceneError(f"{source}: field valley.absorbing_end.active: the water at x_m = {end.x_m:g} m is "
                              f"{max(level - valley.end_bed_z_m, 0.0):g} m deep; an absorbing piston needs at least 4 "
@@ -636,43 +936,49 @@ def check_valley(scene: Scene, source: str) -> None:
             raise SceneError(f"{source}: field valley.absorbing_end.damping_length_m: {end.damping_length_m:g} m is "
                              f"under 10 particle spacings; allowed >= {10.0 * dx:g} m (a shorter zone reflects)")
         for k, gauge in enumerate(scene.gauges):
-            if gauge.x_m > end.damping_start_x_m:
+            if gauge.x_m > ranges.damping_start_x_m:
                 raise SceneError(f"{source}: field gauges.{k}.x_m: {gauge.x_m:g} m lies in or beyond the damping zone "
-                                 f"of valley.absorbing_end (allowed x_m <= {end.damping_start_x_m:g})")
-    if depth < 4.0 * dx:
+                                 f"of valley.absorbing_end (allowed x_m <= {ranges.damping_start_x_m:g})")
+    if dx > ranges.dx_max_depth_m:
         raise SceneError(f"{source}: field resolution.dx_m: {dx} m is too coarse for {depth:g} m of water; "
-                         f"allowed dx_m <= {depth / 4.0:g} m (at least 4 particles in the depth)")
-    xs = [x for x, _ in valley.profile_m]
+                         f"allowed dx_m <= {ranges.dx_max_depth_m:g} m (at least {DEPTH_PARTICLES:g} particles in "
+                         f"the depth)")
     for k, gauge in enumerate(scene.gauges):
-        if not (xs[0] < gauge.x_m < xs[-1]):
+        if not (x_first < gauge.x_m < x_last):
             raise SceneError(f"{source}: field gauges.{k}.x_m: {gauge.x_m} m outside the profile "
-                             f"(allowed {xs[0]:g} < x_m < {xs[-1]:g})")
+                             f"(allowed {x_first:g} < x_m < {x_last:g})")
     names = [g.name for g in scene.gauges]
     if len(set(names)) != len(names):
         raise SceneError(f"{source}: field gauges: duplicate gauge names {names}")
     if scene.time.output_interval_s > scene.time.t_end_s:
         raise SceneError(f"{source}: field time.output_interval_s: {scene.time.output_interval_s} s exceeds "
                          f"time.t_end_s = {scene.time.t_end_s} s (allowed 0 < output_interval_s <= t_end_s)")
-    slide = scene.slide
     if slide is None:
         check_memory(scene, source, path)
         return
-    shape = slide_shape(slide)
     if shape.area_m2 <= 0.0 or abs(float(min(shape.eta))) > 1e-9:
         raise SceneError(f"{source}: field slide.vertices_m: the polygon needs a positive area and its base on eta = 0 "
                          f"(lowest eta {min(shape.eta):g})")
+    if ranges.start_s_max_m < 0.0:
+        field = "slide.vertices_m" if slide.shape == "polygon" else "slide.length_m"
+        raise SceneError(f"{source}: field {field}: the slide does not fit on the profile: its base is "
+                         f"{shape.length_m:g} m long, {-ranges.start_s_max_m:g} m longer than the profile's arc length "
+                         f"of {path.length_m:g} m (allowed: a base at most {path.length_m:g} m long, or a longer "
+                         f"profile)")
     if valley.absorbing_end is not None:
         front_x = float(path.point(slide.start_s_m + shape.length_m)[0])
         x_damp = valley.absorbing_end.damping_start_x_m
         if front_x >= x_damp:
             raise SceneError(f"{source}: field valley.absorbing_end.x_m: the slide starts at x = {front_x:g} m, in or "
                              f"beyond the damping zone (from x = {x_damp:g} m); move the end further out")
-    if slide.start_s_m + shape.length_m > path.length_m:
+    if slide.start_s_m > ranges.start_s_max_m:
         raise SceneError(f"{source}: field slide.start_s_m: {slide.start_s_m} m puts the slide's front beyond the "
-                         f"end of the profile (allowed 0 <= start_s_m <= {path.length_m - shape.length_m:g} m)")
-    if shape.thickness_m < 2.0 * dx:
+                         f"end of the profile (allowed 0 <= start_s_m <= {ranges.start_s_max_m:g} m: the profile's "
+                         f"arc length {path.length_m:g} m less the slide's length {shape.length_m:g} m)")
+    if dx > ranges.dx_max_thickness_m:
         raise SceneError(f"{source}: field resolution.dx_m: {dx} m is too coarse for a slide {shape.thickness_m:g} m "
-                         f"thick; allowed dx_m <= {shape.thickness_m / 2.0:g} m (at least 2 particles across)")
+                         f"thick; allowed dx_m <= {ranges.dx_max_thickness_m:g} m (at least {THICKNESS_PARTICLES:g} "
+                         f"particles across)")
     kinked = path.has_kinks  # a kink without a fillet is a bend of radius 0
     tightest = 0.0 if kinked else path.min_radius_m
     if slide.kind == "soil" and tightest < SOIL_RADIUS_OVER_THICKNESS * shape.thickness_m:
@@ -682,10 +988,39 @@ def check_valley(scene: Scene, source: str) -> None:
                          f"the tightest bend is {tightest:g} m{' (a kink without a fillet)' if kinked else ''} "
                          f"(raise corner_radius_m, or lengthen the profile's segments)")
     if slide.mode == "prescribed":
-        p = Path(slide.prescribed.file)
-        if not p.is_file():
-            raise SceneError(f"{source}: field slide.prescribed.file: {p} not found")
+        check_prescribed_file(slide, ranges, source)
     check_memory(scene, source, path)
+
+
+def check_prescribed_file(slide: SlideConfig, ranges: ValleyRanges, source: str) -> None:
+    """The prescribed-motion file exists, reads as a motion (its columns, numbers, increasing times) and keeps
+    the slide on the profile; any problem is a SceneError naming the scene, the field and the file's row or
+    column, so that a run never starts (and writes nothing) with a file it cannot use."""
+    from .landslide.prescribed import PrescribedMotion
+
+    spec = slide.prescribed
+    where = f"{source}: field slide.prescribed.file"
+    p = Path(spec.file)
+    if not p.is_file():
+        raise SceneError(f"{where}: {p} not found")
+    try:
+        motion = PrescribedMotion.from_file(p, spec.time_column, spec.position_column)
+    except ValueError as err:
+        raise SceneError(f"{where}: {err}") from None
+    # the file gives the distance travelled from slide.start_s_m (landsurge.coupling.make_dynamics)
+    travel = motion.positions_m
+    first = 2  # the spreadsheet row of the first sample (the header is row 1)
+    low, high = int(travel.argmin()), int(travel.argmax())
+    if slide.start_s_m + travel[low] < 0.0:
+        raise SceneError(f"{where}: {p}: row {low + first}: column {spec.position_column!r} value {travel[low]:g} m "
+                         f"moves the slide's rear behind the start of the profile (allowed {spec.position_column} >= "
+                         f"-slide.start_s_m = {-slide.start_s_m:g} m)")
+    if slide.start_s_m + travel[high] > ranges.start_s_max_m:
+        raise SceneError(f"{where}: {p}: row {high + first}: column {spec.position_column!r} value {travel[high]:g} m "
+                         f"moves the slide's front beyond the end of the profile (allowed {spec.position_column} <= "
+                         f"{ranges.start_s_max_m - slide.start_s_m:g} m: the profile's arc length "
+                         f"{ranges.path_length_m:g} m less the slide's length {ranges.slide_length_m:g} m and "
+                         f"slide.start_s_m = {slide.start_s_m:g} m)")
 
 
 def slide_shape(slide: SlideConfig):

@@ -4,7 +4,10 @@ A case table has one row per case.  Its columns are ``case_id`` (required, uniqu
 name), optionally ``base_scene`` (the scene file each row starts from; or a ``settings`` sheet with a
 ``base_scene | path`` row), and any number of scene columns named by their dotted path into the scene
 (``slide.friction_angle_deg``, ``valley.water_level_m``, ...) or by a short alias (:data:`ALIASES`).
-An empty cell keeps the base scene's value.
+An empty cell keeps the base scene's value.  A formula cell counts with the result the workbook stores for
+it (Excel and LibreOffice store one when saving); without one (a workbook written by a program that does not
+compute formulas) plain arithmetic such as ``=2000*1.1`` is evaluated and any other formula, like an Excel
+error value, makes its row invalid, naming the cell.
 
 The settable columns are found by walking the pydantic :class:`~landsurge.scene.Scene` model: every
 scalar field (number, text, choice, true/false) is a column; list fields (``valley.profile_m``,
@@ -13,6 +16,7 @@ scalar field (number, text, choice, true/false) is a column; list fields (``vall
 """
 from __future__ import annotations
 
+import ast
 import csv
 import difflib
 import math
@@ -164,7 +168,7 @@ def unit_of(name: str) -> str:
     return ""
 
 
-def _bounds_text(metadata) -> str:
+def bounds_text(metadata) -> str:
     low = high = ""
     extra = []
     for item in metadata:
@@ -194,14 +198,14 @@ def _describe_type(annotation, metadata, optional: bool) -> tuple[str, str, bool
     if annotation is bool:
         return f"true or false{suffix}", "true or false", False, False
     if annotation in (int, float):
-        bounds = _bounds_text(metadata) or "any number"
+        bounds = bounds_text(metadata) or "any number"
         if annotation is int:
             bounds += " (whole number)"
         return bounds + suffix, "number", False, False
     if annotation is str:
-        return (_bounds_text(metadata) or "any text") + suffix, "text", True, False
+        return (bounds_text(metadata) or "any text") + suffix, "text", True, False
     if origin in (list, tuple, dict) or annotation in (list, tuple, dict):
-        bounds = _bounds_text(metadata)
+        bounds = bounds_text(metadata)
         kind = "YAML mapping" if (origin is dict or annotation is dict) else "YAML list"
         example = "{key: value}" if kind == "YAML mapping" else "[4.0, 8.0] or [[0, 72], [82, 42]]"
         allowed = f"{kind}, e.g. {example}" + (f"; {bounds}" if bounds else "") + suffix
@@ -270,11 +274,32 @@ class _Blank:
 #: what :func:`coerce_cell` returns for an empty cell (keep the base scene's value)
 BLANK = _Blank()
 
+# the YAML spellings of null: a cell that reads as None otherwise (a comment, '#REF!') is refused, not a null
+_NULL_TEXTS = {"null", "Null", "NULL", "~"}
+
+
+class UnreadCell(str):
+    """A workbook cell whose value is not known: a formula without a stored result that is not plain
+    arithmetic, or an Excel error value.  Its text is what the summary shows in the case's input column;
+    :func:`coerce_cell` refuses it with ``reason``, which names the sheet and the cell (e.g. E3)."""
+
+    reason: str
+
+    def __new__(cls, shown: str, reason: str):
+        cell = super().__new__(cls, shown)
+        cell.reason = reason
+        return cell
+
 
 def coerce_cell(value, spec: ColumnSpec):
     """A cell's value for the scene: :data:`BLANK` for an empty cell (keep the base value), text kept for
     text fields, YAML text parsed for the other fields (``null`` gives None, which clears an optional
-    field); raises ValueError for unreadable YAML."""
+    field); raises ValueError for an :class:`UnreadCell`, unreadable YAML, a key given twice in a YAML
+    mapping, and text that YAML reads as nothing without being a null (a comment)."""
+    from .scene import DuplicateKeyError, load_yaml_text
+
+    if isinstance(value, UnreadCell):
+        raise ValueError(value.reason)
     if isinstance(value, np.generic):
         value = value.item()
     if value is None or (isinstance(value, float) and math.isnan(value)):
@@ -285,9 +310,16 @@ def coerce_cell(value, spec: ColumnSpec):
         if spec.text:
             return value.strip()
         try:
-            return yaml.safe_load(value)
+            parsed = load_yaml_text(value)
+        except DuplicateKeyError as err:
+            raise ValueError(f"cannot read {value!r}: key {spec.path}.{err.path} is given twice (a key may "
+                             f"appear once in its mapping)") from None
         except yaml.YAMLError as err:
             raise ValueError(f"cannot read {value!r} as YAML: {err}".replace("\n", " ")) from None
+        if parsed is None and value.strip() not in _NULL_TEXTS:
+            raise ValueError(f"cannot read {value!r}: YAML reads it as nothing (text after # is a comment); "
+                             f"write null to clear the field, or quote the text")
+        return parsed
     if spec.text:
         if isinstance(value, float) and value.is_integer():
             return str(int(value))
@@ -360,32 +392,157 @@ def _read_xlsx(path: Path) -> tuple[list[str], list[tuple[int, list]], dict]:
 
     try:
         book = openpyxl.load_workbook(path, data_only=True, read_only=True)
+        formula_book = openpyxl.load_workbook(path, data_only=False, read_only=True)
     except Exception as err:  # zip or xml errors: not a readable workbook
         raise TableError(f"{path}: cannot read the workbook: {err}") from None
     try:
         names = book.sheetnames
         if CASES_SHEET in names:
-            sheet = book[CASES_SHEET]
+            title = CASES_SHEET
         else:
             others = [n for n in names if n not in (SETTINGS_SHEET, COLUMNS_SHEET)]
             if not others:
                 raise TableError(f"{path}: no sheet with cases (name it {CASES_SHEET!r})")
-            sheet = book[others[0]]
-        rows = list(sheet.iter_rows(values_only=True))
+            title = others[0]
+        rows = _sheet_values(book[title], formula_book[title])
         settings = {}
         if SETTINGS_SHEET in names:
-            for cells in book[SETTINGS_SHEET].iter_rows(values_only=True):
+            for cells in _sheet_values(book[SETTINGS_SHEET], formula_book[SETTINGS_SHEET]):
                 key = _cell_text(cells[0]) if cells else None
                 if key is None or key.lower() in ("key", "setting"):
                     continue
                 settings[key] = cells[1] if len(cells) > 1 else None
     finally:
         book.close()
+        formula_book.close()
     if not rows:
-        raise TableError(f"{path}: sheet {sheet.title!r} is empty (expected a header row with {CASE_ID})")
+        raise TableError(f"{path}: sheet {title!r} is empty (expected a header row with {CASE_ID})")
+    unread = [c for c in rows[0] if isinstance(c, UnreadCell)]
+    if unread:
+        raise TableError(f"{path}: the header row: {unread[0].reason}")
     header = [_cell_text(h) for h in rows[0]]
     body = [(k + 2, list(cells)) for k, cells in enumerate(rows[1:])]
     return header, body, settings
+
+
+def _sheet_values(values_sheet, formulas_sheet) -> list[list]:
+    """A sheet's cell values, row by row from row 1 and column A: the values the workbook stores (for a
+    formula, the result Excel or LibreOffice stored when saving it); a formula without a stored result gets
+    its value from :func:`arithmetic_formula_value` when it is plain arithmetic, else an :class:`UnreadCell`;
+    an Excel error value (#DIV/0!, #REF!, ...) is an :class:`UnreadCell` too.  So a cell never silently
+    counts as empty or as other text than it holds."""
+    from openpyxl.utils import get_column_letter
+
+    formulas = list(formulas_sheet.iter_rows(min_row=1, min_col=1, values_only=True))
+    out = []
+    for r, cells in enumerate(values_sheet.iter_rows(min_row=1, min_col=1), start=1):
+        row = []
+        for c, cell in enumerate(cells, start=1):
+            value = cell.value
+            ref = f"{get_column_letter(c)}{r}"
+            if getattr(cell, "data_type", None) == "e":
+                value = UnreadCell(f"Excel error {value}", f"cell {ref} of sheet {values_sheet.title!r} holds the "
+                                   f"Excel error {value} (allowed: a value, or a formula that computes one)")
+            elif value is None:
+                formula = formulas[r - 1][c - 1] if r <= len(formulas) and c <= len(formulas[r - 1]) else None
+                if formula is not None:
+                    value = _formula_cell(formula, ref, values_sheet.title)
+            row.append(value)
+        out.append(row)
+    return out
+
+
+def _formula_cell(formula, ref: str, sheet: str):
+    """The value of a formula cell that has no stored result: the formula's value when it is plain arithmetic,
+    else an :class:`UnreadCell` saying how to get the value stored."""
+    text = formula if isinstance(formula, str) else getattr(formula, "text", None) or str(formula)
+    if isinstance(formula, str) and formula.startswith("="):
+        try:
+            return arithmetic_formula_value(formula)
+        except ValueError as err:
+            why = str(err)
+    else:
+        why = "it is an array or data-table formula"
+    text = text if text.startswith("=") else f"={text}"
+    return UnreadCell(f"formula {text} (no stored value)",
+                      f"cell {ref} of sheet {sheet!r} holds the formula {text} without a stored result (the "
+                      f"workbook was saved by a program that does not compute formulas) and {why}; open and "
+                      f"save the workbook in Excel or LibreOffice, which stores the computed values, or type "
+                      f"the value (allowed without a stored result: arithmetic on numbers, + - * / ^ and "
+                      f"parentheses)")
+
+
+_FORMULA_CHARS = re.compile(r"^[0-9.eE+\-*/^() \t]*$")
+
+
+def arithmetic_formula_value(formula: str):
+    """The value of an Excel formula that is plain arithmetic on numbers (``=2000*1.1``, ``=(3+4)/2^3``), in
+    Excel's order of operations; ValueError saying why for any other formula (cell references, functions,
+    text), which only a spreadsheet program can compute.
+
+    Parsed with :mod:`ast` (never evaluated as Python): ``^`` becomes ``**``; the two places where Python's
+    order differs from Excel's (``-2^2`` is 4 in Excel, ``2^3^2`` is 64) are refused unless parentheses
+    decide them.  The result is rounded to 15 significant digits, the precision Excel shows, so that
+    ``=2000*1.1`` gives 2200 rather than 2200.0000000000005; a whole result is an int, as openpyxl reads a
+    stored whole number."""
+    body = formula[1:].strip() if formula.startswith("=") else formula.strip()
+    if not body or not _FORMULA_CHARS.match(body) or "**" in body or "//" in body:
+        raise ValueError("it is not plain arithmetic on numbers")
+    source = body.replace("^", "**")
+    try:
+        tree = ast.parse(source, mode="eval")
+        value = _arithmetic(tree.body, source)
+    except SyntaxError:
+        raise ValueError("it is not plain arithmetic on numbers") from None
+    except ZeroDivisionError:
+        raise ValueError("it divides by zero") from None
+    except OverflowError:
+        raise ValueError("its value is too large") from None
+    except RecursionError:
+        raise ValueError("it is nested too deeply for this reader") from None
+    if not isinstance(value, float) or not math.isfinite(value):
+        raise ValueError("its value is not a finite real number")
+    value = float(f"{value:.15g}")
+    return int(value) if value.is_integer() and abs(value) < 2.0 ** 53 else value
+
+
+def _arithmetic(node, source: str) -> float:
+    """The value of one node of an arithmetic formula's tree (numbers, + - * / **, unary + -)."""
+    if isinstance(node, ast.Constant) and type(node.value) in (int, float):
+        return float(node.value)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.UAdd, ast.USub)):
+        if isinstance(node.op, ast.USub) and _is_power(node.operand) and \
+                not _parenthesized(node.operand, source, node.col_offset + 1):
+            raise ValueError("it negates a power without parentheses, which this reader does not order as "
+                             "Excel does (-2^2 is (-2)^2 = 4 in Excel): write (-2)^2 or -(2^2)")
+        value = _arithmetic(node.operand, source)
+        return -value if isinstance(node.op, ast.USub) else value
+    if isinstance(node, ast.BinOp) and isinstance(node.op, (ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow)):
+        if isinstance(node.op, ast.Pow) and _is_power(node.right) and \
+                not _parenthesized(node.right, source, node.left.end_col_offset):
+            raise ValueError("it chains powers without parentheses, which this reader does not order as Excel "
+                             "does (2^3^2 is (2^3)^2 = 64 in Excel): write (2^3)^2 or 2^(3^2)")
+        left, right = _arithmetic(node.left, source), _arithmetic(node.right, source)
+        if isinstance(node.op, ast.Add):
+            return left + right
+        if isinstance(node.op, ast.Sub):
+            return left - right
+        if isinstance(node.op, ast.Mult):
+            return left * right
+        if isinstance(node.op, ast.Div):
+            return left / right
+        return left ** right
+    raise ValueError("it is not plain arithmetic on numbers")
+
+
+def _is_power(node) -> bool:
+    return isinstance(node, ast.BinOp) and isinstance(node.op, ast.Pow)
+
+
+def _parenthesized(node, source: str, after: int) -> bool:
+    """Whether an opening parenthesis stands between ``after`` and ``node`` (a parenthesized node's offsets
+    leave its parentheses out)."""
+    return "(" in source[after:node.col_offset]
 
 
 def _read_csv(path: Path) -> tuple[list[str], list[tuple[int, list]], dict]:
@@ -444,6 +601,8 @@ def read_case_table(path) -> CaseTable:
         labels.append(name)
         paths.append(scene_path)
 
+    if isinstance(settings.get(BASE_SCENE), UnreadCell):
+        raise TableError(f"{path}: sheet {SETTINGS_SHEET}, {BASE_SCENE}: {settings[BASE_SCENE].reason}")
     default_base = _cell_text(settings.get(BASE_SCENE))
     rows: list[TableRow] = []
     ids: dict[str, int] = {}
@@ -451,6 +610,9 @@ def read_case_table(path) -> CaseTable:
         values = {name: (cells[k] if k < len(cells) else None) for k, name in enumerate(header) if name is not None}
         if all(_cell_text(v) is None for v in values.values()):
             continue  # blank row
+        for name in (CASE_ID, BASE_SCENE):
+            if isinstance(values.get(name), UnreadCell):
+                raise TableError(f"{path}: row {number}, column {name}: {values[name].reason}")
         case_id = _cell_text(values.get(CASE_ID))
         if case_id is None:
             raise TableError(f"{path}: row {number}, column {CASE_ID}: empty (every case needs an id)")
@@ -575,8 +737,11 @@ def write_workbook(path, sheets: list[tuple[str, list[str], list[list], Optional
 COLUMNS_HEADER = ["column", "meaning", "unit", "allowed range", "default", "value in this scene", "how to write it"]
 
 
-def columns_sheet_rows(scene_data: Optional[dict] = None) -> list[list]:
-    """Rows of the ``columns`` sheet: case_id, base_scene, the aliases, then every settable scene path."""
+def columns_sheet_rows(scene_data: Optional[dict] = None, scene=None) -> list[list]:
+    """Rows of the ``columns`` sheet: case_id, base_scene, the aliases, then every settable scene path.
+
+    With the base ``scene`` (a valley scene), the allowed range of the fields its geometry limits is this
+    scene's (:func:`scene_allowed_ranges`), the one a case's row is checked against."""
     rows = [
         [CASE_ID, "case name: unique, used as the case's folder name", "",
          "letters, digits, _ . - (start with a letter or digit), at most 80 characters", "required", None, "text"],
@@ -585,14 +750,74 @@ def columns_sheet_rows(scene_data: Optional[dict] = None) -> list[list]:
          f"the {SETTINGS_SHEET} sheet's value", None, "text"],
     ]
     specs = settable_columns()
+    allowed = {path: spec.allowed for path, spec in specs.items()}
+    if scene is not None:
+        allowed.update(scene_allowed_ranges(scene, specs))
     for alias, target in ALIASES.items():
         spec = specs[target]
-        rows.append([alias, f"alias of {target}: {spec.meaning}", spec.unit, spec.allowed,
+        rows.append([alias, f"alias of {target}: {spec.meaning}", spec.unit, allowed[target],
                      _cell_value(spec.default), _cell_value(lookup(scene_data or {}, target)), spec.how])
     for path, spec in specs.items():
-        rows.append([path, spec.meaning, spec.unit, spec.allowed, _cell_value(spec.default),
+        rows.append([path, spec.meaning, spec.unit, allowed[path], _cell_value(spec.default),
                      _cell_value(lookup(scene_data or {}, path)), spec.how])
     return rows
+
+
+def _upper_bound(spec_path: str) -> Optional[float]:
+    """The model's own upper bound (le or lt) of a scene field, None without one."""
+    from .scene import Scene
+
+    model, *parts = [Scene, *spec_path.split(".")]
+    for part in parts[:-1]:
+        model, _ = _unwrap_optional(model.model_fields[part].annotation)
+    for item in model.model_fields[parts[-1]].metadata:
+        for attr in ("le", "lt"):
+            if getattr(item, attr, None) is not None:
+                return float(getattr(item, attr))
+    return None
+
+
+def _bound(value: float, upper: bool) -> str:
+    """A bound shown to 6 significant digits, rounded inwards (an upper bound down, a lower one up), so that the
+    shown range never admits a value the check refuses."""
+    text = f"{value:g}"
+    if value and (float(text) > value if upper else float(text) < value):
+        scale = 10.0 ** (5 - math.floor(math.log10(abs(value))))
+        text = f"{(math.floor if upper else math.ceil)(value * scale) / scale:g}"
+    return text
+
+
+def scene_allowed_ranges(scene, specs: Optional[dict[str, ColumnSpec]] = None) -> dict[str, str]:
+    """The 'allowed range' text of the fields a valley scene's geometry limits (its water level, the
+    slide's start, the spacing, the gauges' x), from :func:`landsurge.scene.valley_ranges`, the ranges
+    :func:`landsurge.scene.check_valley` checks; empty for a tank scene."""
+    from .scene import DEPTH_PARTICLES, THICKNESS_PARTICLES, valley_ranges
+
+    if scene.valley is None:
+        return {}
+    specs = specs or settable_columns()
+    r = valley_ranges(scene)
+    x0, x1 = r.profile_x_m
+    out = {"valley.water_level_m": f"{_bound(r.lowest_z_m, False)} < value < {_bound(r.level_max_m, True)} for "
+                                   f"this scene's profile (above its lowest point, below both of its ends)"}
+    gauge = f"each x_m: {_bound(x0, False)} < x_m < {_bound(x1, True)} (inside this scene's profile)"
+    if r.damping_start_x_m is not None:
+        gauge += (f" and x_m <= {_bound(r.damping_start_x_m, True)} (before the damping zone of "
+                  f"valley.absorbing_end)")
+    out["gauges"] = f"{specs['gauges'].allowed}; {gauge}"
+    bounds = [(r.dx_max_depth_m, f"{DEPTH_PARTICLES:g} particles in the {r.depth_m:g} m water depth, which "
+                                 f"changes with valley.water_level_m")]
+    if r.start_s_max_m is not None:
+        out["slide.start_s_m"] = (f"0 <= value <= {_bound(r.start_s_max_m, True)} for this scene (the profile's "
+                                  f"arc length {r.path_length_m:g} m less the slide's length {r.slide_length_m:g} m)")
+        bounds.append((r.dx_max_thickness_m, f"{THICKNESS_PARTICLES:g} particles across the slide's "
+                                             f"{r.slide_thickness_m:g} m thickness"))
+    model_max = _upper_bound("resolution.dx_m")
+    largest = min([b for b, _ in bounds] + ([model_max] if model_max is not None else []))
+    null = "; null clears it" if specs["resolution.dx_m"].allowed.endswith("null clears it") else ""
+    out["resolution.dx_m"] = (f"0 < value <= {_bound(largest, True)} for this scene (at least "
+                              f"{'; '.join(why for _, why in bounds)}){null}")
+    return out
 
 
 def template_columns(scene) -> list[str]:
@@ -636,7 +861,7 @@ def write_case_table(path, scene_file, columns: list[str], cases: list[dict], *,
     settings = [[BASE_SCENE, base_text]] + [[k, v] for k, v in (notes or [])]
     return write_workbook(path, [
         (CASES_SHEET, header, rows, None),
-        (COLUMNS_SHEET, COLUMNS_HEADER, columns_sheet_rows(scene.model_dump(mode="json")), None),
+        (COLUMNS_SHEET, COLUMNS_HEADER, columns_sheet_rows(scene.model_dump(mode="json"), scene), None),
         (SETTINGS_SHEET, ["key", "value"], settings, None),
     ])
 

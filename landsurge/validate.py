@@ -52,11 +52,9 @@ def validation_scene(study: str, overrides=(), path=None):
     path = Path(path) if path is not None else study_path(study)
     if study != "dam_break_zhou":
         return load_scene(path, list(overrides))
-    import yaml
+    from .scene import load_yaml_text, scene_from_dict
 
-    from .scene import scene_from_dict
-
-    data = yaml.safe_load(path.read_text())
+    data = load_yaml_text(path.read_text())
     data["probes"] = list(data.get("probes") or []) + [dict(ADAMI_P1_PROBE)]
     p1 = next(e for e in data.get("experiments") or [] if e["probe"] == "P1")
     data["experiments"] = list(data["experiments"]) + [dict(p1, probe="P1_adami", label=f"{p1['label']}, P1")]

@@ -434,7 +434,7 @@ def test_far_too_fine_spacing_is_refused_before_any_work():
     tracemalloc.stop()
     message = str(err.value)
     assert elapsed < 2.0 and peak < 20e6, (elapsed, peak)
-    assert "field resolution.dx_m: 0.001 m needs about 6,7" in message and "particles" in message, message
+    assert "field resolution.dx_m (from --set resolution.dx_m=0.001): 0.001 m needs about 6,7" in message and "particles" in message, message
     assert "GB; this machine has" in message and "GB available" in message and "allowed dx_m >= " in message
 
 

@@ -33,10 +33,12 @@ def test_unknown_key_names_file_and_field(tmp_path):
 
 
 @pytest.mark.parametrize("override, hint", [
-    ("solver.walls.viscosity_fact=1", "field solver.walls.viscosity_fact: unknown key; did you mean 'viscosity_factor'?"),
-    ("water.blocks=[{x_min_m: 0, x_max_m: 1, y_min_m: 0, y_mx_m: 1}]", "field water.blocks.0.y_mx_m: unknown key; "
+    ("solver.walls.viscosity_fact=1", "field solver.walls.viscosity_fact (from --set solver.walls.viscosity_fact=1): unknown key; "
+     "did you mean 'viscosity_factor'?"),
+    ("water.blocks=[{x_min_m: 0, x_max_m: 1, y_min_m: 0, y_mx_m: 1}]", "field water.blocks.0.y_mx_m (from --set water.blocks=[{x_min_m: 0, x_max_m: 1, y_min_m: 0, "
+     "y_mx_m: 1}]): unknown key; "
      "did you mean 'y_max_m'?"),
-    ("nonsense=1", "field nonsense: unknown key (allowed: description, experiments,"),
+    ("nonsense=1", "field nonsense (from --set nonsense=1): unknown key (allowed: description, experiments,"),
 ])
 def test_unknown_key_suggests_the_closest_allowed_key(override, hint):
     """Nested sections and list items are found; a key far from every allowed one gets no guess."""

@@ -22,10 +22,12 @@ class PrescribedMotion:
 
     Interpolation only, no physics: the spline is the kinematic input of Grilli & Watts (2005) eq. 1
     style imposed motion. ``first_row`` is the row number of the first sample in ``source``, used in
-    error messages (1 for arrays, 2 for a file with a header line).
+    error messages (1 for arrays, 2 for a file with a header line); ``columns``, the names of the time and
+    position columns there, which the messages name too.
     """
 
-    def __init__(self, times_s, positions_m, source: str = "<prescribed>", *, first_row: int = 1):
+    def __init__(self, times_s, positions_m, source: str = "<prescribed>", *, first_row: int = 1,
+                 columns: tuple[str, str] | None = None):
         t = np.asarray(times_s, dtype=np.float64)
         s = np.asarray(positions_m, dtype=np.float64)
         if t.ndim != 1 or s.ndim != 1 or t.size != s.size:
@@ -33,16 +35,19 @@ class PrescribedMotion:
                              f"got shapes {t.shape} and {s.shape}")
         if t.size < 2:
             raise ValueError(f"{source}: a prescribed motion needs at least 2 samples, got {t.size}")
-        for name, values in (("time", t), ("position", s)):
+        in_column = [f" (column {c!r})" for c in columns] if columns else ["", ""]
+        for name, values, where in (("time", t, in_column[0]), ("position", s, in_column[1])):
             bad = np.flatnonzero(~np.isfinite(values))
             if bad.size:
                 i = int(bad[0])
-                raise ValueError(f"{source}: row {i + first_row}: {name} {values[i]!r} is not a finite number")
+                raise ValueError(f"{source}: row {i + first_row}: {name} {float(values[i])!r}{where} is not a "
+                                 f"finite number")
         bad = np.flatnonzero(np.diff(t) <= 0.0)
         if bad.size:
             i = int(bad[0]) + 1
-            raise ValueError(f"{source}: row {i + first_row}: time {t[i]!r} s is not after the previous "
-                             f"sample's {t[i - 1]!r} s (row {i - 1 + first_row}); times must strictly increase")
+            raise ValueError(f"{source}: row {i + first_row}: time {float(t[i])!r} s{in_column[0]} is not after the "
+                             f"previous sample's {float(t[i - 1])!r} s (row {i - 1 + first_row}); times must strictly "
+                             f"increase")
         self.source = source
         self.times_s = t.copy()
         self.positions_m = s.copy()
@@ -78,33 +83,53 @@ class PrescribedMotion:
     @classmethod
     def from_file(cls, path, time_column: str = "time_s", position_column: str = "s_m") -> "PrescribedMotion":
         """Read samples from a .csv (pandas) or .xlsx (first sheet, openpyxl); row numbers in errors
-        are spreadsheet rows (data index + 2, the header being row 1)."""
-        import pandas as pd
-
+        are spreadsheet rows (data index + 2, the header being row 1).  Every problem with the file (unreadable,
+        a column missing, a cell that is not a number, times that do not increase) is a ValueError that
+        starts with the file's path and names the row or column."""
         path = Path(path)
-        suffix = path.suffix.lower()
-        if suffix == ".csv":
-            table = pd.read_csv(path)
-        elif suffix in (".xlsx", ".xlsm"):
-            table = pd.read_excel(path, sheet_name=0, engine="openpyxl")
-        else:
-            raise ValueError(f"{path}: unsupported prescribed-motion file type {path.suffix!r}; use .csv or .xlsx")
-        present = [str(c) for c in table.columns]
+        table = _read_table(path)
+        present = ", ".join(repr(str(c)) for c in table.columns) or "none"
         for column in (time_column, position_column):
             if column not in table.columns:
-                raise ValueError(f"{path}: column {column!r} not found; columns present: {present}")
+                raise ValueError(f"{path}: column {column!r} not found (columns present: {present})")
         columns = []
         for column in (time_column, position_column):
-            raw = table[column]
-            values = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=np.float64)
-            # Name the offending cell with its text, which numeric coercion would have hidden.
-            bad = np.flatnonzero(~np.isfinite(values))
-            if bad.size:
-                i = int(bad[0])
-                raise ValueError(f"{path}: row {i + 2}: column {column!r} value {raw.iloc[i]!r} "
-                                 f"is not a finite number")
-            columns.append(values)
-        return cls(columns[0], columns[1], source=str(path), first_row=2)
+            columns.append(_numeric_column(table, column, path))
+        return cls(columns[0], columns[1], source=str(path), first_row=2, columns=(time_column, position_column))
+
+
+def _read_table(path: Path):
+    """The file's table (pandas DataFrame); a file that cannot be read as its type is a ValueError."""
+    import pandas as pd
+
+    suffix = path.suffix.lower()
+    if suffix not in (".csv", ".xlsx", ".xlsm"):
+        raise ValueError(f"{path}: unsupported prescribed-motion file type {path.suffix!r}; use .csv or .xlsx")
+    try:
+        if suffix == ".csv":
+            return pd.read_csv(path)
+        return pd.read_excel(path, sheet_name=0, engine="openpyxl")
+    except Exception as err:  # noqa: BLE001 - pandas, csv, zip and xml errors alike: the file is unreadable
+        kind = "CSV" if suffix == ".csv" else "an Excel workbook"
+        reason = " ".join(str(err).split()) or type(err).__name__
+        raise ValueError(f"{path}: cannot read the file as {kind}: {reason}") from None
+
+
+def _numeric_column(table, column: str, path: Path) -> np.ndarray:
+    """A column's values as floats; the first empty or non-numeric cell is named with its row and text, which
+    numeric coercion would have hidden."""
+    import pandas as pd
+
+    raw = table[column]
+    values = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=np.float64)
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        i = int(bad[0])
+        cell = raw.iloc[i]
+        if cell is None or (isinstance(cell, float) and np.isnan(cell)):
+            raise ValueError(f"{path}: row {i + 2}: column {column!r} is empty (allowed: a finite number)")
+        raise ValueError(f"{path}: row {i + 2}: column {column!r} value {cell!r} is not a finite number")
+    return values
 
 
 class PrescribedDynamics:
