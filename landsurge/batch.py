@@ -9,10 +9,12 @@ reason, and marked failed), then runs the valid cases in parallel: on local work
 
 Layout of the batch folder (default ``reports/<table stem>/``)::
 
-    batch.json          table, base scene, input columns, case ids, start/finish times, workers, scheduler
+    batch.json          table, base scene, input columns and the base scene's value of each (base_inputs),
+                        case ids, start/finish times, workers, scheduler
     summary.csv         one row per finished case (same columns as summary.xlsx)
     summary.xlsx        sheet "summary" (formatted) and sheet "columns" (what each column is, its unit)
     cases/<case_id>/    the case's run: scene.json, summary.json, timeseries.csv, slide.csv, PNGs,
+                        case_inputs.json (case id, table row, the inputs the row set and their base values),
                         case.json (worker, threads, wall time) and error.txt when it failed
 
 Both summary files are rewritten atomically from the in-memory table as each case ends, so a crash
@@ -55,7 +57,8 @@ RUN_COLUMNS = ["status", "scene_hash", "n_fluid_particles", "dx_m", "run_time_s"
                "wall_time_s", "numba_threads"]
 RESULT_COLUMNS = ["max_slide_speed_mps", "time_of_max_slide_speed_s", "impact_speed_mps", "slide_distance_m",
                   "max_wave_amplitude_m", "x_of_max_wave_amplitude_m", "time_of_max_wave_amplitude_s",
-                  "max_wave_height_m", "max_runup_m", "max_density_error", "fluid_particles_inside_slide"]
+                  "max_wave_height_m", "max_wave_height_gauge", "max_runup_m", "runup_status", "time_of_max_runup_s",
+                  "max_water_speed_mps", "max_density_error", "fluid_particles_inside_slide"]
 # summary column -> key of landsurge.screening.screen_scene's result
 SCREEN_COLUMNS = {
     "screen_P": "P",
@@ -93,8 +96,17 @@ COLUMN_MEANINGS = {
     "max_wave_amplitude_m": ("largest water-surface elevation above the still level over the water", "m"),
     "x_of_max_wave_amplitude_m": ("x of the largest elevation", "m"),
     "time_of_max_wave_amplitude_s": ("time of the largest elevation", "s"),
-    "max_wave_height_m": ("largest crest-to-trough height at the gauges", "m"),
-    "max_runup_m": ("largest run-up on the far bank above the still level", "m"),
+    "max_wave_height_m": ("largest height of one wave at the gauges: a crest and the trough after it (zero "
+                          "up-crossing)", "m"),
+    "max_wave_height_gauge": ("the gauge of the largest wave height", ""),
+    "max_runup_m": ("largest run-up on the far bank above the still level (a lower bound when runup_status is "
+                    "overtopped)", "m"),
+    "runup_status": ("ok (peaked below the top of the modelled bank), overtopped (the water went over the top of "
+                     "the modelled far bank: max_runup_m is a lower bound), not_peaked (still rising at the end: run "
+                     "longer), not_modelled (absorbing end), no_water", ""),
+    "time_of_max_runup_s": ("time of the largest run-up", "s"),
+    "max_water_speed_mps": ("fastest water particle of the run (often a thin jet; the case report gives the "
+                            "bulk speed beside it)", "m/s"),
     "max_density_error": ("largest relative density deviation of the water (compressibility check)", "-"),
     "fluid_particles_inside_slide": ("most water particles found inside the slide at once (should be 0)", "-"),
     "screen_P": ("impulse product parameter P of the empirical screening (landsurge.screening)", "-"),
@@ -129,6 +141,21 @@ class Case:
     scene: Any = None                       # the resolved Scene, None when the row is invalid
     error: Optional[str] = None             # why the row is invalid
     screening: dict = field(default_factory=dict)
+    base_inputs: dict[str, Any] = field(default_factory=dict)   # scene path -> the base scene's value
+    set_labels: dict[str, str] = field(default_factory=dict)    # scene path -> column label, non-blank cells
+
+    @property
+    def set_inputs(self) -> list[dict]:
+        """The inputs the row's own cells set (blank cells keep the base value and are not listed): label, scene
+        path, the value the case ran with and the base scene's value."""
+        return [{"label": label, "path": path, "value": self.inputs.get(path), "base_value": self.base_inputs.get(path)}
+                for path, label in self.set_labels.items()]
+
+    def inputs_record(self, table_path: Path) -> dict:
+        """What the case's folder records about where it came from (CASE_INPUTS_FILE): its case id, table row,
+        base scene and the inputs its row set, so the case's own report names the case, not the base scene."""
+        return {"case_id": self.case_id, "table": str(table_path), "row": self.row,
+                "base_scene": str(self.base_scene), "inputs": self.set_inputs}
 
     @property
     def valid(self) -> bool:
@@ -186,27 +213,31 @@ def prepare_cases(table: CaseTable, out_dir: Path) -> list[Case]:
             except SceneError:
                 base_data[row.base_scene] = None
         base = base_data[row.base_scene] or {}
-        overrides, values, problems = [], {}, []
+        overrides, values, problems, set_labels = [], {}, [], {}
         for label, path in zip(table.labels, table.paths):
             try:
                 value = coerce_cell(row.cells[label], specs[path])
             except ValueError as err:
                 problems.append(f"column {label}: {err}")
                 values[path] = row.cells[label]
+                set_labels[path] = label
                 continue
             if value is BLANK:
                 values[path] = lookup(base, path)
                 continue
             values[path] = value
+            set_labels[path] = label
             overrides.append(f"{path}={yaml_value(value)}")
         case = Case(case_id=row.case_id, row=row.row, base_scene=row.base_scene,
-                    out_dir=out_dir / "cases" / row.case_id, inputs=values)
+                    out_dir=out_dir / "cases" / row.case_id, inputs=values,
+                    base_inputs={path: lookup(base, path) for path in table.paths}, set_labels=set_labels)
         where = f"{table.path.name} row {row.row} (case {row.case_id})"
         if problems:
             case.error = f"{where}, " + "; ".join(problems)
         else:
             try:
-                case.scene = load_scene(row.base_scene, overrides)
+                # the error names the row and column below, not --set
+                case.scene = load_scene(row.base_scene, overrides, override_source=None)
             except SceneError as err:
                 columns = _error_columns(str(err), table.labels, table.paths)
                 column_text = (f"column {', '.join(columns)}" if columns else
@@ -294,7 +325,9 @@ def _set_numba_threads(requested: Optional[int]) -> int:
     return n
 
 
-_CASE_FILES = {"scene.json", "summary.json", "error.txt", "case.json"}
+#: written into a case folder by the batch before the run: the case id and the inputs its table row set
+CASE_INPUTS_FILE = "case_inputs.json"
+_CASE_FILES = {"scene.json", "summary.json", "error.txt", "case.json", CASE_INPUTS_FILE}
 
 
 def _clear_case_dir(out: Path) -> None:
@@ -309,9 +342,12 @@ def _clear_case_dir(out: Path) -> None:
 
 
 def run_case(scene: dict, out_dir: str, *, case_id: Optional[str] = None, progress=False,
-             numba_threads: Optional[int] = None, plots: bool = True, snapshots: bool = True) -> dict:
+             numba_threads: Optional[int] = None, plots: bool = True, snapshots: bool = True,
+             case_inputs: Optional[dict] = None) -> dict:
     """Run one case in a worker: plain data in (the resolved scene as a dict, the case folder), a plain dict
     out.  Never raises: an exception becomes status ``"error: ..."`` with its traceback in error.txt.
+    ``case_inputs`` (:meth:`Case.inputs_record`) is written to the folder as CASE_INPUTS_FILE before the run,
+    so that the case's report.pdf is titled with the case id and the inputs its row varied.
 
     The returned dict has ``case_id``, ``status``, ``summary`` (the run's summary.json, or None),
     ``wall_time_s``, ``numba_threads``, ``pid`` and ``host``."""
@@ -322,6 +358,8 @@ def run_case(scene: dict, out_dir: str, *, case_id: Optional[str] = None, progre
                               "numba_threads": None, "pid": os.getpid(), "host": socket.gethostname()}
     try:
         _clear_case_dir(out)
+        if case_inputs is not None:
+            write_summary_json(out / CASE_INPUTS_FILE, case_inputs)
         result["numba_threads"] = _set_numba_threads(numba_threads)
         from .runner import run_scene
         from .scene import Scene
@@ -355,6 +393,7 @@ class Job:
     case_id: str
     scene: dict
     out_dir: Path
+    case_inputs: Optional[dict] = None      # passed to the worker as case_inputs= when set
 
 
 def execute_cases(executor: Executor, jobs: list[Job], *, slots: int, on_done: Callable[[Job, dict], None],
@@ -374,9 +413,10 @@ def execute_cases(executor: Executor, jobs: list[Job], *, slots: int, on_done: C
                 job = queue.pop(0)
                 slot = free.pop(0)
                 progress = {"position": slot + 1, "leave": False, "desc": job.case_id} if local_bars else False
+                job_options = dict(options, case_inputs=job.case_inputs) if job.case_inputs is not None else options
                 try:
                     future = executor.submit(worker, job.scene, str(job.out_dir), case_id=job.case_id,
-                                             progress=progress, **options)
+                                             progress=progress, **job_options)
                 except Exception as err:  # noqa: BLE001 - a broken executor fails the job, not the batch
                     free.append(slot)
                     on_done(job, _failed_result(job, err))
@@ -577,6 +617,7 @@ def run_batch(table_path, out_dir=None, *, workers: Optional[int] = None, schedu
     wall_start = time.perf_counter()
     started = _now()
     cases = prepare_cases(table, out_dir)
+    base_inputs = {case.base_scene: case.base_inputs for case in cases}
     columns = summary_columns(table.paths)
     rows: dict[str, dict] = {}
     order = [c.case_id for c in cases]
@@ -632,6 +673,11 @@ def run_batch(table_path, out_dir=None, *, workers: Optional[int] = None, schedu
                        else [str(p) for p in table.base_scenes]),
         "input_columns": list(table.paths),
         "input_column_labels": list(table.labels),
+        # the base scene's value of every input column, so the report can tell which cases differ from the
+        # base in one input alone (with several base scenes: per base scene, and no single base)
+        "base_inputs": base_inputs[table.base_scenes[0]] if len(base_inputs) == 1 else None,
+        "base_inputs_by_scene": ({str(scene): values for scene, values in base_inputs.items()}
+                                 if len(base_inputs) > 1 else None),
         "cases": order,
         "started": started,
         "finished": None,
@@ -692,7 +738,8 @@ def run_batch(table_path, out_dir=None, *, workers: Optional[int] = None, schedu
     interrupted = False
     # the longest cases start first (longest-processing-time order), so that no long case starts last and
     # runs alone while the other workers idle; the summary keeps the table's order
-    jobs = [Job(case_id=c.case_id, scene=c.scene.model_dump(mode="json"), out_dir=c.out_dir)
+    jobs = [Job(case_id=c.case_id, scene=c.scene.model_dump(mode="json"), out_dir=c.out_dir,
+                case_inputs=to_json_safe(c.inputs_record(table_path.resolve())))
             for c in sorted(to_run, key=lambda c: -estimated_cost(c.scene))]
     options = {"numba_threads": threads, "plots": plots, "snapshots": snapshots}
     try:

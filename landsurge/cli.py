@@ -73,14 +73,15 @@ def run(scene_file, out_dir, dx_m, t_end_s, assignments, fidelity, target_error,
                                     f"{live_every_s:g} s or more)"))
     result = run_scene(scene, out_dir, progress=progress, live=view)
     s = result.summary
-    click.echo(f"{scene.name}: {s['status']}; {s['n_fluid_particles']} fluid + {s['n_wall_particles']} wall particles, "
-               f"{s['n_steps']} steps to t = {s['simulated_time_s']:.4g} s in {s['run_time_s']:.1f} s "
-               f"(+{s['compile_time_s']:.1f} s compile); results in {result.out_dir}")
     if s.get("fidelity") == "screening":
-        vals = ", ".join(f"{k[len('screen_'):]} {s[k]:.3g}" for k in s if k.startswith("screen_")
-                         and isinstance(s[k], (int, float)))
-        click.echo(f"  empirical screening only (no SPH): {vals}; inside the validity ranges: "
-                   f"{s.get('inside_validity')}")
+        click.echo(f"{scene.name}: {s['status']}; the empirical screening only (no SPH run), {s['run_time_s']:.1f} s; "
+                   f"results in {result.out_dir}")
+        for line in _screening_lines(s, result.out_dir):
+            click.echo(f"  {line}")
+    else:
+        click.echo(f"{scene.name}: {s['status']}; {s['n_fluid_particles']} fluid + {s['n_wall_particles']} wall "
+                   f"particles, {s['n_steps']} steps to t = {s['simulated_time_s']:.4g} s in {s['run_time_s']:.1f} s "
+                   f"(+{s['compile_time_s']:.1f} s compile); results in {result.out_dir}")
     if "max_slide_speed_mps" in s:
         def fmt(key, unit):
             value = s.get(key)
@@ -88,7 +89,8 @@ def run(scene_file, out_dir, dx_m, t_end_s, assignments, fidelity, target_error,
         click.echo(f"  slide: max speed {fmt('max_slide_speed_mps', 'm/s')} at {fmt('time_of_max_slide_speed_s', 's')}, "
                    f"distance {fmt('slide_distance_m', 'm')}, impact speed {fmt('impact_speed_mps', 'm/s')}; "
                    f"wave: max amplitude {fmt('max_wave_amplitude_m', 'm')} at x = {fmt('x_of_max_wave_amplitude_m', 'm')}, "
-                   f"max height {fmt('max_wave_height_m', 'm')}, max run-up {fmt('max_runup_m', 'm')}; "
+                   f"max height {fmt('max_wave_height_m', 'm')} (one wave, at gauge {s.get('max_wave_height_gauge') or 'n/a'}), "
+                   f"max run-up {fmt('max_runup_m', 'm')}{_runup_note(s)}; "
                    f"fluid inside slide {s['fluid_particles_inside_slide']}, below ground {s['fluid_particles_below_ground']}")
     if s.get("dt_capped_steps"):
         click.echo(f"  note: the requested time step solver.integrator.dt_fixed_s = "
@@ -175,6 +177,48 @@ def bench(sizes, steps, threads, assignments, out_file, render, render_n, scalin
     click.echo(table.to_string(index=False))
     if out_file:
         table.to_csv(out_file, index=False)
+
+
+# the values of a screening run (--fidelity screening), summary keys in words: (key, template)
+SCREENING_VALUES = (("screen_impact_speed_mps", "impact speed {} m/s"),
+                    ("screen_amplitude_max_m", "maximum wave amplitude {} m"),
+                    ("screen_wave_height_max_m", "maximum wave height {} m"),
+                    ("screen_x_of_max_m", "the maximum {} m from the impact"),
+                    ("screen_runup_m", "run-up on the far bank {} m"),
+                    ("screen_impulse_product_P", "impulse product parameter P = {}"))
+
+
+def _screening_lines(summary, out_dir) -> list:
+    """What a screening run found, in words: the values, and whether the 2D relations were used inside their
+    validity ranges, with the inputs outside them (from screening.json)."""
+    import json
+
+    from .screening import validity_verdict
+
+    values = [template.format(f"{summary[key]:.3g}") for key, template in SCREENING_VALUES
+              if isinstance(summary.get(key), (int, float)) and not isinstance(summary.get(key), bool)]
+    lines = ["empirical estimates: " + ", ".join(values)] if values else []
+    try:
+        screen = json.loads((Path(out_dir) / "screening.json").read_text())
+    except (OSError, ValueError):
+        screen = None
+    if isinstance(screen, dict) and "inside_validity" in screen:
+        verdict = validity_verdict(screen)
+    elif summary.get("inside_validity") is not None:
+        verdict = "yes" if summary["inside_validity"] else "no"
+    else:
+        verdict = "not known (no screening.json)"
+    lines.append(f"inside the formulas' validity ranges: {verdict}")
+    return lines
+
+
+def _runup_note(summary) -> str:
+    """The run-up's status beside its value where it is not a plain peak (valley_simulation.RUNUP_STATUS)."""
+    status = summary.get("runup_status")
+    notes = {"overtopped": " (OVERTOPPED: the water went over the top of the modelled far bank, so this is a lower "
+                           "bound; raise the bank)",
+             "not_peaked": " (still rising at the end of the run: run longer)"}
+    return notes.get(status, "")
 
 
 def _scene_for_target(scene_file, overrides, scene, target, measure):

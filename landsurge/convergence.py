@@ -40,6 +40,18 @@ class ConvergenceMeasure:
     value: Callable[[Path, dict], float]          # (run folder, summary) -> value
     experiment: Optional[Callable[[], float]] = None  # the experiment's value, if there is one
     experiment_label: str = ""
+    # (summary) -> why the run's value is only a bound (cut off by the model's end or the run's), else None
+    cut_off: Optional[Callable[[dict], Optional[str]]] = None
+
+
+def _runup_cut_off(summary: dict) -> Optional[str]:
+    """Why a run's max_runup_m is not its run-up's maximum (valley runs' runup_status), else None."""
+    status = summary.get("runup_status")
+    if status == "overtopped":
+        return "the water went over the top of the modelled far bank (a lower bound)"
+    if status == "not_peaked":
+        return "the run-up was still rising at the end of the run (a lower bound)"
+    return None
 
 
 def _summary_value(key):
@@ -80,7 +92,7 @@ def _martin_moyce_measures() -> list[ConvergenceMeasure]:
 
 VALLEY_MEASURES = [
     ConvergenceMeasure("max_wave_amplitude_m", "max wave amplitude", "m", _summary_value("max_wave_amplitude_m")),
-    ConvergenceMeasure("max_runup_m", "max run-up", "m", _summary_value("max_runup_m")),
+    ConvergenceMeasure("max_runup_m", "max run-up", "m", _summary_value("max_runup_m"), cut_off=_runup_cut_off),
     ConvergenceMeasure("max_slide_speed_mps", "max slide speed", "m/s", _summary_value("max_slide_speed_mps")),
 ]
 
@@ -171,9 +183,13 @@ def analyse(levels: list[dict], measures: list[ConvergenceMeasure]) -> tuple[lis
         orders = observed_orders(vals)
         if p is None and len(vals) >= 3:
             p = orders[-1]   # reported, though not used to extrapolate (outside TRUSTED_ORDER)
-        summaries.append({"key": m.key, "label": m.label, "unit": m.unit, "reference": ref, "reference_kind": kind,
-                          "reference_label": label, "richardson": extrap, "observed_order": p,
-                          "orders_by_triple": orders, "values": vals})
+        entry = {"key": m.key, "label": m.label, "unit": m.unit, "reference": ref, "reference_kind": kind,
+                 "reference_label": label, "richardson": extrap, "observed_order": p,
+                 "orders_by_triple": orders, "values": vals}
+        cut = [f"dx = {lv['dx_m']:g} m: {lv[m.key + '_cut_off']}" for lv in done if lv.get(f"{m.key}_cut_off")]
+        if cut:  # a bound is not a value: its differences between levels are not its error
+            entry["invalid_reason"] = "not a converged quantity at these levels; " + "; ".join(cut)
+        summaries.append(entry)
     return levels, summaries
 
 
@@ -242,6 +258,8 @@ def run_convergence(scene_file, out_dir=None, *, levels=4, dx_coarse=None, overr
         row["ns_per_particle_step"] = 1e9 * (summary.get("run_time_s") or math.nan) / max(row["particle_steps"], 1)
         if row["status"] == "ok":
             for m in measures:
+                if m.cut_off is not None and m.cut_off(summary):
+                    row[f"{m.key}_cut_off"] = m.cut_off(summary)
                 try:
                     row[m.key] = m.value(run_dir, summary)
                 except Exception as err:  # noqa: BLE001 - a result that cannot be measured is NaN, said so

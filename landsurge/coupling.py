@@ -48,7 +48,7 @@ class LoadsTable:
     only: geometry and still-water level), so the equation of motion costs no geometry per step."""
 
     FIELDS = ("gravity_along_N", "gravity_normal_N", "mass_curvature_kg_per_m", "submerged_area_m2",
-              "buoyancy_along_N", "buoyancy_normal_N", "frontal_height_m", "base_uplift_N")
+              "buoyancy_along_N", "buoyancy_normal_N", "frontal_height_m", "base_uplift_N", "area_m2")
 
     def __init__(self, body: SlideBody, s_min: float, s_max: float, ds: float):
         n = max(int(math.ceil((s_max - s_min) / ds)), 1) + 1

@@ -166,8 +166,11 @@ def expected_errors(kind: str, level: float, slide_mode: Optional[str] = None) -
             qual = "<="
         if m["key"] == "max_slide_speed_mps" and slide_mode is not None and slide_mode != data.get("slide_mode"):
             value, qual = math.nan, "unknown"
+        if m.get("invalid_reason"):  # the study's values were bounds (a run-up cut off), not converged values
+            value, qual = math.nan, "unknown"
         out.append({"key": m["key"], "label": m["label"], "error": value, "qualifier": qual,
-                    "reference_kind": m["reference_kind"], "study": data["scene"]})
+                    "reference_kind": m["reference_kind"], "study": data["scene"],
+                    "invalid_reason": m.get("invalid_reason")})
     return out
 
 
@@ -181,7 +184,11 @@ def level_for_target(kind: str, target: float, measure: Optional[str] = None) ->
     if measure is not None and measure not in keys:
         raise FidelityError(f"--target-measure {measure!r}: the convergence study {data['scene']} has "
                             f"{', '.join(keys)}")
-    use = [measure] if measure else keys
+    invalid = {m["key"]: m["invalid_reason"] for m in data["measures"] if m.get("invalid_reason")}
+    if measure in invalid:
+        raise FidelityError(f"--target-measure {measure}: the convergence study of {data['scene']} does not know its "
+                            f"error ({invalid[measure]}); choose another measure or give resolution.dx_m")
+    use = [measure] if measure else [k for k in keys if k not in invalid]
     rows = sorted(data["levels"], key=lambda r: r["level"])
     best = None
     for row in rows:
@@ -204,6 +211,8 @@ def level_for_target(kind: str, target: float, measure: Optional[str] = None) ->
 def format_error(entry: dict) -> str:
     value = entry["error"]
     if not math.isfinite(value):
+        if entry.get("invalid_reason"):
+            return "unknown (the reference study's values were lower bounds)"
         return "unknown (the reference study's slide moves by another mode)" if entry["qualifier"] == "unknown" \
             and entry["key"] == "max_slide_speed_mps" else "unknown"
     q = {"=": "", "~": "about ", ">=": "at least ", "<=": "at most "}.get(entry["qualifier"], "")

@@ -33,10 +33,12 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
-from .landslide_plots import _draw_valley, _ground, _save
+from .landslide_plots import (SPEED_CMAP, SPEED_PERCENTILE, _draw_valley, _ground, _save, colorbar_beside,
+                              run_speed_scale, speed_label)
 from .output.files import atomic_path
 from .scene import Scene
 from .surface import free_surface_lines
+from .wave_records import PEAK_AT_END_FRACTION
 
 PAGE = (11.69, 8.27)            # A4 landscape, inches
 CONTENT = (0.05, 0.075, 0.97, 0.895)   # left, bottom, right, top of a page's content (figure fraction)
@@ -47,6 +49,7 @@ SLIDE_COLOR = "#8c510a"
 GROUND_FILL = "#c8b89a"
 GROUND_LINE = "#6b5a3e"
 SNAPSHOTS_PER_PAGE = 3
+WATER_ALPHA_LIGHT = 0.9  # the water of the snapshot pages: the surface line reads over it, the speeds apart
 # density-error warnings: the largest |rho/rho0 - 1| of a run above the bound the default preset is validated to
 # (README "Validation"), or the bulk (99th percentile over the water at an output) above the weakly compressible
 # design target of 1 % (c0 >= 10 x the fastest flow, Monaghan 1994); a lone impact spike above 1 % is neither
@@ -260,12 +263,27 @@ def _note(fig, text, y=0.5):
 
 
 # ----------------------------------------------------------------------------- reading a result folder
+def _batch_case_inputs(folder: Path):
+    """The case id and the inputs its table row set, as a batch writes them into a case folder before the run
+    (landsurge.batch.CASE_INPUTS_FILE); None for a case run on its own or an unreadable file."""
+    from .batch import CASE_INPUTS_FILE
+
+    path = Path(folder) / CASE_INPUTS_FILE
+    try:
+        record = json.loads(path.read_text()) if path.is_file() else None
+    except (OSError, ValueError):
+        return None
+    return record if isinstance(record, dict) and record.get("case_id") is not None else None
+
+
 class _Case:
     def __init__(self, folder: Path):
         self.dir = Path(folder)
         self.summary = json.loads((self.dir / "summary.json").read_text())
         self.scene = Scene.model_validate(json.loads((self.dir / "scene.json").read_text()))
-        self.name = self.scene.name
+        # a batch case is named by its case id (its scene keeps the base scene's name)
+        self.batch_inputs = _batch_case_inputs(self.dir)
+        self.name = str(self.batch_inputs["case_id"]) if self.batch_inputs else self.scene.name
         self.screening = None
         path = self.dir / "screening.json"
         if path.is_file():
@@ -325,16 +343,18 @@ def _draw_ground(ax, scene, ground, size):
         ax.scatter(ground[0], ground[1], s=size, c="#8f8f8f", lw=0, rasterized=True, zorder=1)
 
 
-def _draw_moving(ax, data, *, lines, vmax, size, light=False, animated=False, cmap="viridis"):
+def _draw_moving(ax, data, *, lines, vmax, size, light=False, animated=False, cmap=SPEED_CMAP):
     """Water particles coloured by speed, slide particles and the surface lines; returns the artists (the
-    water scatter first)."""
+    water scatter first). ``light``: the water a little transparent, so that the surface line reads over it
+    (not so pale that the speeds merge into one colour)."""
     x, z = np.asarray(data["x"]), np.asarray(data["z"])
     kind, body = np.asarray(data["kind"]), np.asarray(data["body"])
     speed = np.asarray(data["speed"], dtype=np.float64)
     fluid = kind == 0
     slide = (kind != 0) & (body > 0)
     sc = ax.scatter(x[fluid], z[fluid], s=size, c=speed[fluid], cmap=cmap, norm=Normalize(0.0, max(vmax, 1e-9)),
-                    lw=0, alpha=0.45 if light else 1.0, rasterized=True, zorder=2, animated=animated)
+                    lw=0, alpha=WATER_ALPHA_LIGHT if light else 1.0, rasterized=True, zorder=2,
+                    animated=animated)
     artists = [sc]
     if slide.any():
         artists.append(ax.scatter(x[slide], z[slide], s=size * 1.3, c=SLIDE_COLOR, lw=0, rasterized=True,
@@ -374,7 +394,7 @@ def draw_particles(ax, data, *, lines=None, vmax=None, colorbar=False, scene=Non
     ax.set_xlabel("x (m)")
     ax.set_ylabel("z (m)")
     if colorbar:
-        ax.figure.colorbar(sc, ax=ax, label="water speed (m/s)", shrink=0.85, pad=0.01)
+        colorbar_beside(ax.figure, ax, sc, label="water speed (m/s)")
     return sc
 
 
@@ -401,8 +421,8 @@ def _valley_limits(scene, extra_z=None):
 # ----------------------------------------------------------------------------- case pages
 def _key_rows(case):
     s, sc = case.summary, case.screening or {}
-    gauge_h = s.get("wave_height_by_gauge_m") or {}
-    gauge = max(gauge_h, key=lambda k: gauge_h[k] if gauge_h[k] is not None else -1) if gauge_h else None
+    gauge = s.get("max_wave_height_gauge")
+    wave = ((s.get("highest_wave_by_gauge") or {}).get(gauge) or {}) if gauge else {}
 
     def row(label, key, unit, where, screen_key=None, screen_where=""):
         value = _get(s, key)
@@ -421,15 +441,63 @@ def _key_rows(case):
         row("Maximum wave amplitude (crest above still water)", "max_wave_amplitude_m", "m",
             f"at x = {fmt(_get(s, 'x_of_max_wave_amplitude_m'), 'm')}, t = {t('time_of_max_wave_amplitude_s')}",
             "amplitude_max_m", f" at x = {fmt(_get(sc, 'x_of_max_m'), 'm')}" if _get(sc, "x_of_max_m") else ""),
-        row("Maximum wave height (crest to trough)", "max_wave_height_m", "m",
-            f"at gauge {gauge}" if gauge else "", "wave_height_max_m"),
-        row("Maximum run-up on the far bank", "max_runup_m", "m", f"at t = {t('time_of_max_runup_s')}", "runup_m"),
+        row("Maximum wave height (one wave: a crest and the trough after it)", "max_wave_height_m", "m",
+            (f"at gauge {gauge}: crest t = {fmt(wave.get('crest_time_s'), 's')}, trough t = "
+             f"{fmt(wave.get('trough_time_s'), 's')}") if gauge else "no crest followed by a trough at a gauge",
+            "wave_height_max_m"),
+        _runup_row(row("Maximum run-up on the far bank", "max_runup_m", "m", f"at t = {t('time_of_max_runup_s')}",
+                       "runup_m"), s),
     ]
+    speed = _get(s, "max_water_speed_mps")
+    if speed is not None:
+        rows.append(["Fastest water", fmt(speed, "m/s"),
+                     f"at t = {t('time_of_max_water_speed_s')}, x = {fmt(_get(s, 'x_of_max_water_speed_m'), 'm')}; "
+                     f"99 % of the water then below {fmt(_get(s, 'water_speed_p99_at_max_mps'), 'm/s')}", "—", "—"])
     return rows
 
 
-# a maximum reached this close to the end of the run may still be rising
-PEAK_AT_END_FRACTION = 0.05
+def _runup_row(cells, summary):
+    """The run-up row with its status: a value cut off by the end of the modelled bank is shown as a lower bound."""
+    status = summary.get("runup_status")
+    if status == "overtopped" and _get(summary, "max_runup_m") is not None:
+        cells[1] = "≥ " + cells[1]
+        cells[2] = "OVERTOPPED: a lower bound (the water went over the modelled bank)"
+    elif status == "not_peaked":
+        cells[2] += "; still rising at the end of the run"
+    return cells
+
+
+def fastest_water_note(summary) -> str | None:
+    """A sentence on the fastest water when it is well above the slide's speed, which a reader will question:
+    how fast the bulk of the water moved beside it, and where it was."""
+    speed, slide = _get(summary, "max_water_speed_mps"), _get(summary, "max_slide_speed_mps")
+    if speed is None or not slide or speed < FAST_WATER_OVER_SLIDE * slide:
+        return None
+    bulk = _get(summary, "water_speed_p99_at_max_mps")
+    return (f"The fastest water, {fmt(speed, 'm/s')} at t = {fmt(_get(summary, 'time_of_max_water_speed_s'), 's')}, "
+            f"x = {fmt(_get(summary, 'x_of_max_water_speed_m'), 'm')}, z = {fmt(_get(summary, 'z_of_max_water_speed_m'), 'm')}, "
+            f"is {speed / slide:.1f} times the slide's largest speed ({fmt(slide, 'm/s')}): a thin jet (splash where "
+            f"the slide meets the water or the bed, or the tip of a run-up tongue), not the wave: 99 % of the water "
+            f"moved below {fmt(bulk, 'm/s')} at that moment.")
+
+
+def overtopping_warning(summary) -> str | None:
+    """The red line for a run-up cut off by the end of the modelled far bank (runup_status 'overtopped')."""
+    if summary.get("runup_status") != "overtopped":
+        return None
+    beyond = summary.get("fluid_particles_beyond_far_bank_max") or 0
+    over = (f"; up to {beyond} water particle(s) beyond the profile's last point, up to z = "
+            f"{fmt(_get(summary, 'max_z_beyond_far_bank_m'), 'm')}") if beyond else ""
+    return (f"RUN-UP CUT OFF BY THE END OF THE MODEL: the water reached the top of the modelled far bank (its crest "
+            f"at x = {fmt(_get(summary, 'far_bank_crest_x_m'), 'm')}, "
+            f"{fmt(_get(summary, 'far_bank_crest_above_level_m'), 'm')} above the still water) at t = "
+            f"{fmt(_get(summary, 'overtopping_first_time_s'), 's')}{over}. The maximum run-up "
+            f"{fmt(_get(summary, 'max_runup_m'), 'm')} is only a lower bound: extend the far bank (valley.profile_m) "
+            f"above the run-up and rerun")
+
+
+# the fastest water is explained on the summary page when it is this many times the slide's largest speed
+FAST_WATER_OVER_SLIDE = 2.0
 
 
 def _field_le(field):
@@ -471,6 +539,7 @@ def sound_speed_advice(scene, summary, err) -> str:
 
 def _warnings(case):
     s, out = case.summary, []
+    cut = overtopping_warning(s)  # shown in red under the key results table
     if s.get("status") != "ok":
         out.append(f"Run status is not ok: {s.get('status')}")
     n_in = s.get("fluid_particles_inside_slide") or 0
@@ -507,6 +576,8 @@ def _warnings(case):
     t_run = _get(s, "simulated_time_s")
     for key, what in (("time_of_max_runup_s", "maximum run-up"), ("time_of_max_wave_amplitude_s",
                                                                   "maximum wave amplitude")):
+        if key == "time_of_max_runup_s" and cut:
+            continue  # the run-up is cut off by the model's end, which the first warning says
         when = _get(s, key)
         if when is not None and t_run and when >= (1.0 - PEAK_AT_END_FRACTION) * t_run:
             out.append(f"The {what} occurs at t = {fmt(when, 's')}, in the last {_pct(PEAK_AT_END_FRACTION, 1)} "
@@ -524,7 +595,7 @@ def _warnings(case):
             outside = [k for k, v in (case.screening.get("validity") or {}).items()
                        if isinstance(v, dict) and _counted(v) and not v.get("inside", True)]
             out.append("Screening inputs outside the empirical formulas' validity range: "
-                       + (", ".join(outside) if outside else "see the screening page"))
+                       + (", ".join(_outside_texts(case.screening)) if outside else "see the screening page"))
     return out
 
 
@@ -559,33 +630,62 @@ def _warnings_page(warnings):
     return draw
 
 
+def _case_title_lines(case):
+    """The lines under a case report's title, as (text, font size): the description; for a batch case with the
+    scene's name and the table row before it, and then, smaller, the inputs that row changed from the base
+    scene with the base values."""
+    description = case.scene.description or "(no description)"
+    record = case.batch_inputs
+    if not record:
+        return [(description, 11)]
+    varied = [f"{item.get('path')} = {_input_text(item.get('value'))} (base {_input_text(item.get('base_value'))})"
+              for item in record.get("inputs") or []
+              if isinstance(item, dict) and item.get("path") not in TEXT_FIELDS
+              and not _same_value(item.get("value"), item.get("base_value"))]
+    row = f", row {record['row']}" if record.get("row") is not None else ""
+    table = Path(str(record["table"])).name if record.get("table") else "the case table"
+    return [(f"Scene {case.scene.name} (batch table {table}{row}): {description}", 11),
+            ("Varied inputs: " + ("; ".join(varied) if varied else "none (the base scene's values)"), 9.5)]
+
+
 def _title_page(case):
     """The summary page's draw(fig); its ``warnings_page`` attribute is the draw of a page for the warnings
     when they do not fit on it (else None): the caller adds that page next."""
     warnings = _warnings(case)
 
-    def body(fig, accuracy_size):
+    def body(fig, accuracy_size, tight=0):
+        """The page above the warnings; ``tight`` 1: smaller gaps and type, to keep the warnings on it; 2: smaller
+        still, without the resolution line (the inputs page's "Resolution and time" table holds it)."""
         s = case.summary
         fig.text(0.05, 0.87, case.name, fontsize=22, weight="bold", va="top")
-        y = _paragraphs(fig, 0.05, 0.815, [case.scene.description or "(no description)"], fontsize=11,
-                        width=0.9)
+        y = 0.815
+        for line, size in _case_title_lines(case):
+            y = _paragraphs(fig, 0.05, y, [line], fontsize=size, width=0.9)
         ok = s.get("status") == "ok"
         fig.text(0.05, y - 0.005, f"Status: {s.get('status')}", fontsize=11, va="top", weight="bold",
                  color="#1a7f37" if ok else "#b00020")
-        y -= 0.05
+        y -= 0.035 if tight > 1 else 0.04 if tight else 0.05
         if case.valley and case.scene.slide is not None:
             fig.text(0.05, y, "Key results (SPH) and the empirical screening", fontsize=12, weight="bold",
                      va="top")
-            widths = [0.30, 0.11, 0.20, 0.17, 0.12]
+            widths = [0.33, 0.09, 0.25, 0.13, 0.12] if tight else [0.30, 0.11, 0.20, 0.17, 0.12]
             y = _table(fig, 0.05, y - 0.03, widths, ["Quantity", "SPH", "when / where", "Screening",
                                                      "Screening / SPH"],
-                       _key_rows(case), fontsize=9.5, aligns=["left", "right", "left", "right", "right"])
+                       _key_rows(case), fontsize=8.5 if tight > 1 else 9.0 if tight else 9.5,
+                       aligns=["left", "right", "left", "right", "right"])
+            cut = overtopping_warning(s)
+            if cut:  # in red under the table it qualifies, whatever else the warnings hold
+                y = _paragraphs(fig, 0.05, y - 0.01, [cut], fontsize=9.5, width=0.9, color="#b00020")
+            notes = [note for note in (fastest_water_note(s),) if note]
             if case.screening is not None:
-                y = _paragraphs(fig, 0.05, y - 0.01, [
+                notes.append(
                     "Screening: the empirical relations for landslide impulse waves (screening.json; its impact "
                     "speed is the energy-line speed of the slide's centroid at the water level). Screening / SPH "
                     "divides the screening value by the SPH one; the screening pages give the bases and the "
-                    "validity ranges."], fontsize=8, width=0.9, color="#444444")
+                    "validity ranges.")
+            if notes:
+                y = _paragraphs(fig, 0.05, y - 0.01, notes, fontsize=7.5 if tight > 1 else 8, width=0.9,
+                                color="#444444")
         else:
             fig.text(0.05, y, "Key results", fontsize=12, weight="bold", va="top")
             rows = _tank_key_rows(case)
@@ -594,24 +694,35 @@ def _title_page(case):
         from .fidelity import accuracy_lines
 
         screening_only = case.scene.resolution.fidelity == "screening"
-        if not screening_only:
-            y = _paragraphs(fig, 0.05, y - 0.025, [_resolution_line(case)], fontsize=10, width=0.9)
+        if not screening_only and tight < 2:
+            y = _paragraphs(fig, 0.05, y - (0.015 if tight else 0.025), [_resolution_line(case)],
+                            fontsize=9 if tight else 10, width=0.92 if tight else 0.9)
         y = _paragraphs(fig, 0.05, y - 0.01, accuracy_lines(case.scene, s), fontsize=accuracy_size, width=0.9,
                         color="#333333")
         return y
 
-    # the accuracy lines in 8 pt, or 7 pt where that lets the warnings fit under them
-    accuracy_size, size = 8.0, None
+    # the warnings stay on this page while they fit in readable type (WARNING_SIZES): in the largest type that
+    # fits under the page as it is, or under the accuracy lines in 7 pt, or under a tighter page (smaller gaps,
+    # the tables in smaller type, then without the resolution line); only beyond that a page of their own
+    accuracy_size, size, tight = 8.0, None, 0
     if warnings:
-        for accuracy_size in (8.0, 7.0):
-            size = _warnings_size(warnings, body(Figure(figsize=PAGE), accuracy_size) - 0.045)
-            if size is not None:
+        layouts = [(8.0, 0), (7.0, 0), (7.0, 1), (7.0, 2)]
+        tops = [body(Figure(figsize=PAGE), acc, tight_) - 0.045 for acc, tight_ in layouts]
+        # first the warnings in 8 pt or more with the resolution line, then without it, then in the smallest type
+        readable = [z for z in WARNING_SIZES if z >= 8.0]
+        order = ([(z, k) for z in readable for k in range(3)] + [(z, 3) for z in readable]
+                 + [(z, k) for z in WARNING_SIZES if z < 8.0 for k in range(4)])
+        for candidate, k in order:
+            if tops[k] - _paragraphs_height(warnings, width=0.88, fontsize=candidate) >= WARNINGS_BOTTOM:
+                (accuracy_size, tight), size = layouts[k], candidate
                 break
-        else:
-            accuracy_size = 8.0
+        else:  # on a page of their own: the line that says so must fit too
+            accuracy_size, tight = layouts[-1]
+    elif body(Figure(figsize=PAGE), accuracy_size) - 0.04 < WARNINGS_BOTTOM:   # 'Warnings: none' must fit
+        accuracy_size, tight = 7.0, 2
 
     def draw(fig):
-        y = body(fig, accuracy_size)
+        y = body(fig, accuracy_size, tight)
         if warnings and size is None:
             fig.text(0.05, y - 0.012, f"Warnings ({len(warnings)}): on the next page", fontsize=12,
                      weight="bold", va="top", color="#b00020")
@@ -855,39 +966,53 @@ def _draw_slide(case):
     return draw
 
 
+def snapshot_page_split(n: int, per_page: int = SNAPSHOTS_PER_PAGE) -> list[int]:
+    """How many of ``n`` snapshots each page holds: as few pages as ``per_page`` allows, the snapshots spread
+    evenly over them (the fuller pages first), so that no page holds a lone snapshot unless there is only one:
+    7 -> 3, 2, 2; 4 -> 2, 2; 10 -> 3, 3, 2, 2."""
+    if n <= 0:
+        return []
+    pages = -(-n // max(per_page, 1))
+    base, extra = divmod(n, pages)
+    return [base + 1] * extra + [base] * (pages - extra)
+
+
 def _snapshot_pages(case, graphics, snaps, note=""):
     sc = case.scene
     spacing = float(_get(case.summary, "dx_m") or sc.resolution.dx_m)
     lines = [_surface(d, spacing) for d in snaps]
-    fluid_speeds = [np.asarray(d["speed"])[np.asarray(d["kind"]) == 0] for d in snaps]
-    vmax = max([float(np.nanmax(v)) for v in fluid_speeds if v.size] or [1.0])
+    # one speed scale for every snapshot and every animation frame (landslide_plots.water_speed_scale)
+    vmax = run_speed_scale(case.dir)
     ztop = [float(np.max(np.asarray(d["z"])[np.asarray(d["kind"]) == 0])) for d in snaps
             if (np.asarray(d["kind"]) == 0).any()]
     pages = []
-    n_pages = -(-len(snaps) // SNAPSHOTS_PER_PAGE)
-    per_page = -(-len(snaps) // max(n_pages, 1))
-    for p0 in range(0, len(snaps), per_page):
-        idx = list(range(p0, min(p0 + per_page, len(snaps))))
+    counts = snapshot_page_split(len(snaps))
+    starts = np.concatenate([[0], np.cumsum(counts)]).astype(int)
+    for page, (p0, count) in enumerate(zip(starts[:-1], counts), start=1):
+        idx = list(range(p0, p0 + count))
 
         def draw_graphic(c, idx=idx):
             rows = SNAPSHOTS_PER_PAGE
-            gs = c.add_gridspec(rows, 2, width_ratios=[1, 0.015], left=0.06, right=0.95, bottom=0.07, top=0.97,
-                                hspace=0.35, wspace=0.02)
-            sc_art = None
+            gs = c.add_gridspec(rows, 1, left=0.06, right=0.88, bottom=0.07, top=0.97, hspace=0.35)
+            sc_art, axes = None, []
             for r, k in enumerate(idx):
                 ax = c.add_subplot(gs[r, 0])
                 sc_art = draw_particles(ax, snaps[k], lines=lines[k], vmax=vmax, scene=sc if sc.valley else None,
                                         light=True, spacing=spacing,
                                         limits=_valley_limits(sc, ztop) if sc.valley is not None else None)
-                ax.set_title(f"t = {fmt(float(snaps[k]['time_s']), 's', 4)}", fontsize=10, loc="left")
+                ax.set_title(f"t = {float(snaps[k]['time_s']):.2f} s", fontsize=10, loc="left")
+                axes.append(ax)
             if sc_art is not None:
-                c.colorbar(sc_art, cax=c.add_subplot(gs[:, 1]), label="water speed (m/s)")
+                colorbar_beside(c, axes, sc_art, label=speed_label(vmax))
 
-        def draw(fig, idx=idx, draw_graphic=draw_graphic, p0=p0):
-            _paragraphs(fig, 0.05, 0.91, ["Water particles coloured by speed (light), the free surface (dark line: "
-                                          "0.5 level of the SPH colour field), the slide (brown) and the ground, to "
-                                          "scale. " + note], fontsize=8.5, width=0.92, color="#333333")
-            graphics.place(fig, (0.05, 0.075, 0.97, 0.855), draw_graphic, f"snapshots_{p0 // per_page + 1}.png")
+        def draw(fig, draw_graphic=draw_graphic, page=page):
+            _paragraphs(fig, 0.05, 0.905, [
+                "Water particles coloured by speed on one scale for every snapshot and the animation (0 to "
+                f"{fmt(vmax, 'm/s')}, the {SPEED_PERCENTILE:g}th percentile of the water speeds of all snapshots "
+                "and frames; faster water has the top colour), the free surface (dark line: the 0.5 level of the "
+                "SPH colour field), the slide (brown) and the ground, to scale. " + note],
+                fontsize=8.5, width=0.92, color="#333333")
+            graphics.place(fig, (0.05, 0.075, 0.97, 0.84), draw_graphic, f"snapshots_{page}.png")
         pages.append(draw)
     return pages
 
@@ -924,9 +1049,10 @@ def _draw_gauges(case):
             ax.plot(t, ts["runup_m"], color="tab:red", lw=1.3)
             rmax, tr = _get(s, "max_runup_m"), _get(s, "time_of_max_runup_s")
             if rmax is not None and tr is not None:
-                ax.plot(tr, rmax, "v", color="k")
-                ax.annotate(f"max run-up {fmt(rmax, 'm')} at t = {fmt(tr, 's')}", (tr, rmax), xytext=(-8, -4),
-                            textcoords="offset points", ha="right", va="top", fontsize=8)
+                # named in the legend: a note beside the mark ran over the curve
+                ax.plot(tr, rmax, "v", color="k", ls="none", clip_on=False,
+                        label=f"max run-up {fmt(rmax, 'm')} at t = {fmt(tr, 's')}")
+                ax.legend(loc="upper left", fontsize=8, framealpha=1.0)
             ax.axhline(0, color="k", lw=0.5)
             ax.set_ylabel("run-up above still water (m)")
             ax.set_title("Run-up on the far bank", fontsize=10, loc="left")
@@ -961,9 +1087,10 @@ def _draw_envelope(case):
         ax2 = c.add_subplot(gs[1])
         ax2.plot(x, e, color="tab:red", lw=1.3, label="maximum elevation above still water")
         k = int(np.nanargmax(e))
-        ax2.plot(x[k], e[k], "v", color="k")
-        ax2.annotate(f"{fmt(e[k], 'm')} at x = {fmt(x[k], 'm')}, t = {fmt(env['time_of_max_s'].iloc[k], 's')}",
-                     (x[k], e[k]), xytext=(6, -4), textcoords="offset points", fontsize=8, va="top")
+        # the peak named in the legend: a note beside the mark ran off the page or over the legend
+        ax2.plot(x[k], e[k], "v", color="k", ls="none", clip_on=False,
+                 label=f"its peak: {fmt(e[k], 'm')} at x = {fmt(x[k], 'm')}, "
+                       f"t = {fmt(env['time_of_max_s'].iloc[k], 's')}")
         for g in sc.gauges:
             ax2.axvline(g.x_m, color="#777777", lw=0.6, ls=":")
             ax2.text(g.x_m, 1.0, g.name, transform=ax2.get_xaxis_transform(), fontsize=8, ha="center",
@@ -976,7 +1103,7 @@ def _draw_envelope(case):
         ax3.set_ylabel("time of the maximum (s)", color="#555555")
         h1, l1 = ax2.get_legend_handles_labels()
         h2, l2 = ax3.get_legend_handles_labels()
-        ax2.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8)
+        ax3.legend(h1 + h2, l1 + l2, loc="upper left", fontsize=8, framealpha=1.0)  # on the twin: over its dots
         ax2.set_xlim(*xl)
     return draw
 
@@ -985,7 +1112,7 @@ def _draw_surface_xt(case, surf):
     sc = case.scene
 
     def draw(c):
-        gs = c.add_gridspec(1, 2, width_ratios=[1, 0.02], left=0.08, right=0.93, bottom=0.09, top=0.95, wspace=0.03)
+        gs = c.add_gridspec(1, 2, width_ratios=[1, 0.02], left=0.08, right=0.93, bottom=0.09, top=0.92, wspace=0.03)
         ax = c.add_subplot(gs[0])
         eta = np.asarray(surf["z_m"], dtype=float) - float(surf["level_m"])
         lim = float(np.nanmax(np.abs(eta))) if np.isfinite(eta).any() else 1.0
@@ -997,8 +1124,9 @@ def _draw_surface_xt(case, surf):
         ax.set_facecolor("#d9cdb6")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("time t (s)")
+        # the title above the gauge names, which stand on the top of the axes
         ax.set_title("Surface elevation above still water along the valley (beige: dry or outside the water)",
-                     fontsize=10, loc="left")
+                     fontsize=10, loc="left", pad=14)
         c.colorbar(im, cax=c.add_subplot(gs[1]), label="surface elevation above still water (m)")
     return draw
 
@@ -1068,6 +1196,63 @@ def _counted(entry):
     return applies.startswith("2d") and "not in inside_validity" not in applies
 
 
+# the reader's names of screening.json's validity keys (the code's names never reach the page)
+_VALIDITY_NAMES = {"F": "F, slide Froude number", "S": "S, relative thickness", "M": "M, relative mass",
+                   "P": "P, impulse product", "alpha_deg": "α, slide impact angle (°)", "D": "D, relative density",
+                   "V": "V, relative volume", "B": "B = b/h, relative width", "X": "x/h, the distance over the depth",
+                   "x_over_x_M": "x/x_M, the distance over that of the maximum wave",
+                   "synolakis_H_over_h": "a/h at the run-up site (wave amplitude over the depth)",
+                   "watts_slope_deg": "slope angle θ (°)", "watts_d_over_b": "d/b, submergence over length",
+                   "watts_T_over_b": "T/b, thickness over length", "watts_gamma": "γ, relative density"}
+_VALIDITY_SYMBOLS = {"alpha_deg": "α", "X": "x/h", "x_over_x_M": "x/x_M", "synolakis_H_over_h": "a/h",
+                     "watts_slope_deg": "θ", "watts_d_over_b": "d/b", "watts_T_over_b": "T/b", "watts_gamma": "γ"}
+_VALIDITY_GROUPS = {"2d": "2D relations", "2d at distance": "2D, at the run-up site",
+                    "2d (reported, not in inside_validity)": "reported only (not in the 2D relations)",
+                    "run-up (Synolakis)": "Synolakis run-up (non-breaking limit)", "3d": "3D relations",
+                    "submerged slide": "submerged slide (Watts et al.)"}
+# what the symbols in a verdict stand for
+_SYMBOL_MEANINGS = {"X": "x/h: the distance over the depth", "x_over_x_M": "x/x_M: the distance over that of the "
+                    "maximum wave", "synolakis_H_over_h": "a/h: the wave amplitude at the run-up site over the depth"}
+
+
+def _validity_name(key):
+    if key in _VALIDITY_NAMES:
+        return _VALIDITY_NAMES[key]
+    return ("3D " + _VALIDITY_NAMES.get(key[3:], key[3:].replace("_over_", "/").replace("_", " "))
+            if key.startswith("3d_") else key.replace("_over_", "/").replace("_", " "))
+
+
+def _outside_texts(scr):
+    """The inputs that put the screening outside its validity ranges (those that decide it), each with its value
+    and the bound it crosses in digits that show the difference: ['F = 0.523 < 0.86', 'α = 20 < 30', ...]."""
+    from .screening import outside_text
+
+    return [outside_text(k, v, name=_VALIDITY_SYMBOLS.get(k, k)) for k, v in (scr.get("validity") or {}).items()
+            if isinstance(v, dict) and _counted(v) and not v.get("inside", True)]
+
+
+def _validity_value(v):
+    """A validity entry's value; outside its range, in the digits that show how it differs from the bound."""
+    from .screening import distinct_digits
+
+    value = _get(v, "value")
+    lo, hi = (list(v.get("range") or [None, None]) + [None, None])[:2]
+    if value is None:
+        return "n/a"
+    bound = lo if lo is not None and value < lo else hi if hi is not None and value > hi else None
+    if bound is None:
+        return fmt(value)
+    shown = float(_bound_text(bound))   # against the bound as the page prints it
+    text = fmt(value)
+    return text if (float(text) < shown) == (value < shown) and float(text) != shown else \
+        distinct_digits(value, shown)
+
+
+def _bound_text(bound):
+    """A validity range's bound as printed: its own digits (10.02, not 10.0), at most 4 (0.2989)."""
+    return f"{bound:.4g}"
+
+
 _UNITS = (("_mps2", "m/s²"), ("_mps", "m/s"), ("_kgm3", "kg/m³"), ("_m3", "m³"), ("_m2", "m²"), ("_deg", "°"),
           ("_m", "m"), ("_s", "s"))
 
@@ -1102,7 +1287,36 @@ def _screening_rows(scr, s):
     add("Wave height at the run-up site", "wave_height_at_distance_m", None, "m")
     add("Run-up (screening)", "runup_m", "max_runup_m", "m")
     add("Run-up (Synolakis 1987)", "synolakis_runup_m", "max_runup_m", "m")
+    watts = scr.get("submerged_slide")
+    if isinstance(watts, dict) and watts.get("amplitude_m") is not None:
+        rows.append(["Submerged slide amplitude (Watts et al.)", fmt(watts["amplitude_m"], "m"), "—", "—"])
     return rows
+
+
+# the screening inputs in the reader's words; the 3D propagation angle does not apply to a 2D cross-section
+_INPUT_LABELS = {"slide_speed_mps": "slide impact speed Vs (m/s)", "slide_volume_m3": "slide volume (m³ per m)",
+                 "slide_thickness_m": "slide thickness s (m)", "slide_width_m": "slide width b (m)",
+                 "slide_density_kgm3": "slide density (kg/m³)", "slope_angle_deg": "slope angle α (°)",
+                 "water_depth_m": "water depth h (m)", "distance_m": "distance x to the run-up site (m)",
+                 "water_density_kgm3": "water density (kg/m³)", "gravity_mps2": "gravity g (m/s²)",
+                 "far_bank_angle_deg": "far-bank angle β (°)", "slide_length_m": "slide length (m)",
+                 "submergence_m": "water depth over the slide (m)"}
+_INPUTS_3D_ONLY = ("angle_deg",)
+
+
+# code names in the bases of a screening.json written before they were put in words
+_OLD_BASES = (("wave at distance_m (H, a, L = T c there)", "the wave at the distance x (its H, a and L = T c there)"),
+              ("slide_width_m = 1, slide_volume_m3 = cross-section area x 1 m",
+               "slide width b = 1 m, slide volume = its cross-section area x 1 m"),
+              ("valley.water_level_m - lowest profile z",
+               "the still-water level (valley.water_level_m) minus the lowest profile point"),
+              ("is in submerged_slide", "is given beside them"))
+
+
+def _reader_words(text):
+    for old, new in _OLD_BASES:
+        text = text.replace(old, new)
+    return text
 
 
 def _screening_page(case):
@@ -1112,16 +1326,26 @@ def _screening_page(case):
             _note(fig, "Screening not available: the result folder has no screening.json.\n"
                        "The empirical estimates need it; the SPH results stand on their own.")
             return
-        fig.text(0.05, 0.895, "Empirical screening and SPH", fontsize=11, weight="bold", va="top")
-        y = _table(fig, 0.05, 0.87, [0.30, 0.08, 0.08, 0.08], ["Quantity", "Screening", "SPH", "Screening / SPH"],
-                   _screening_rows(scr, s), fontsize=8.5, aligns=["left", "right", "right", "right"])
+        fig.text(0.05, 0.895, "Empirical screening (no SPH run)" if s.get("fidelity") == "screening" else
+                 "Empirical screening and SPH", fontsize=11, weight="bold", va="top")
+        if s.get("fidelity") == "screening":   # no SPH run: no SPH column to compare with
+            y = _table(fig, 0.05, 0.87, [0.38, 0.16], ["Quantity", "Screening"],
+                       [row[:2] for row in _screening_rows(scr, s)], fontsize=8.5, aligns=["left", "right"])
+        else:
+            y = _table(fig, 0.05, 0.87, [0.30, 0.08, 0.08, 0.08], ["Quantity", "Screening", "SPH",
+                                                                   "Screening / SPH"],
+                       _screening_rows(scr, s), fontsize=8.5, aligns=["left", "right", "right", "right"])
         overall = scr.get("inside_validity")
-        outside = [k for k, v in (scr.get("validity") or {}).items()
-                   if isinstance(v, dict) and _counted(v) and not v.get("inside", True)]
+        outside = _outside_texts(scr)
         verdict = ("Validity: all inputs of the 2D relations inside their experimental ranges" if overall else
                    "Validity: inputs OUTSIDE the experimental ranges: " + (", ".join(outside) or "see next page"))
         y = _paragraphs(fig, 0.05, y - 0.025, [verdict], fontsize=10, width=0.55,
                         color="#1a7f37" if overall else "#b00020")
+        meanings = [text for key, text in _SYMBOL_MEANINGS.items()
+                    if not overall and any(o.startswith(_VALIDITY_SYMBOLS[key] + " ") for o in outside)]
+        if meanings:
+            y = _paragraphs(fig, 0.05, y + 0.005, ["; ".join(meanings) + "."], fontsize=8, width=0.55,
+                            color="#444444")
         derivation = scr.get("derivation") or {}
         bases = [f"{label}: {text}" for label, text in (
             ("impact speed", derivation.get("impact_speed_basis")), ("distance", scr.get("distance_basis")),
@@ -1129,6 +1353,7 @@ def _screening_page(case):
             ("slope angle", derivation.get("slope_angle_basis")), ("width", derivation.get("width_basis")))
             if text]
         bases += [str(n) for n in scr.get("notes") or []]
+        bases = [_reader_words(b) for b in bases]
         if bases:
             fig.text(0.05, y - 0.015, "How the screening inputs were taken", fontsize=10, weight="bold", va="top")
             _paragraphs(fig, 0.05, y - 0.045, bases, fontsize=8, width=0.55, bullet="• ")
@@ -1138,8 +1363,8 @@ def _screening_page(case):
             ("relative slide density D", "D"), ("relative slide volume V", "V"), ("relative slide width B", "B"))
             if key in scr]
         inputs = scr.get("inputs") or {}
-        dims += [[_label_with_unit(k), fmt(v)] for k, v in inputs.items()
-                 if isinstance(v, (int, float)) and not isinstance(v, bool)]
+        dims += [[_INPUT_LABELS.get(k) or _label_with_unit(k), fmt(v)] for k, v in inputs.items()
+                 if isinstance(v, (int, float)) and not isinstance(v, bool) and k not in _INPUTS_3D_ONLY]
         fig.text(0.66, 0.895, "Screening inputs", fontsize=11, weight="bold", va="top")
         _table(fig, 0.66, 0.87, [0.22, 0.09], ["Parameter", "Value"], dims, fontsize=8, aligns=["left", "right"])
     return draw
@@ -1150,33 +1375,38 @@ def _validity_page(case):
         scr = case.screening
         validity = scr.get("validity") or {}
         vrows, colors = [], []
-        for name, v in sorted(validity.items(), key=lambda kv: not _counted(kv[1]) if isinstance(kv[1], dict)
-                              else True):
-            if not isinstance(v, dict):
-                continue
+        # the scenes are 2D cross-sections (per metre of width): the manual's 3D relations are left out
+        shown = {k: v for k, v in validity.items() if isinstance(v, dict) and not k.startswith("3d_")}
+        for name, v in sorted(shown.items(), key=lambda kv: not _counted(kv[1])):
             lo, hi = (list(v.get("range") or [None, None]) + [None, None])[:2]
-            span = (f"{fmt(lo)} to {fmt(hi)}" if lo is not None and hi is not None else
-                    f"≥ {fmt(lo)}" if lo is not None else f"≤ {fmt(hi)}" if hi is not None else "—")
+            b = _bound_text
+            span = (f"{b(lo)} to {b(hi)}" if lo is not None and hi is not None else
+                    f"≥ {b(lo)}" if lo is not None else f"≤ {b(hi)}" if hi is not None else "—")
             inside = v.get("inside")
-            vrows.append([name, fmt(v.get("value")), span, "inside" if inside else "OUTSIDE",
-                          str(v.get("applies_to", "")) + (" (decides validity)" if _counted(v) else "")])
+            applies = str(v.get("applies_to", "2d"))
+            vrows.append([_validity_name(name), _validity_value(v), span, "inside" if inside else "OUTSIDE",
+                          "yes" if _counted(v) else "no", _VALIDITY_GROUPS.get(applies, applies)])
             colors.append(None if inside else ("#b00020" if _counted(v) else "#a15c00"))
         fig.text(0.05, 0.895, "Validity of the empirical relations", fontsize=11, weight="bold", va="top")
-        y = _table(fig, 0.05, 0.87, [0.10, 0.065, 0.095, 0.07, 0.16], ["Input", "Value", "Range", "Inside?",
-                                                                       "Applies to"],
-                   vrows, fontsize=7.5, aligns=["left", "right", "right", "left", "left"], row_colors=colors)
-        _paragraphs(fig, 0.05, y - 0.015, ["Red: outside a range that decides the screening's validity; orange: "
-                                           "outside a range reported for information."], fontsize=7.5, width=0.48,
-                    color="#444444")
-        x, y = 0.56, 0.895
+        y = _table(fig, 0.05, 0.87, [0.15, 0.05, 0.08, 0.055, 0.065, 0.12],
+                   ["Input", "Value", "Range", "Inside?", "Decides?", "Applies to"],
+                   vrows, fontsize=7.5, aligns=["left", "right", "right", "left", "left", "left"], row_colors=colors)
+        notes = ["Decides?: whether the input's range decides the screening's validity verdict. Red: outside a range "
+                 "that decides it; orange: outside a range reported for information. A value outside its range is "
+                 "shown in the digits that tell it from the bound."]
+        if any(k.startswith("3d_") for k in validity):
+            notes.append("The manual's 3D relations (a slide entering a wide basin) do not apply to this 2D "
+                         "cross-section and are left out; `landsurge screen SCENE --3d` prints them.")
+        _paragraphs(fig, 0.05, y - 0.015, notes, fontsize=7.5, width=0.52, color="#444444")
+        x, y = 0.60, 0.895
         refs = scr.get("references") or []
         if refs:
             fig.text(x, y, "References", fontsize=11, weight="bold", va="top")
-            y = _paragraphs(fig, x, y - 0.03, [str(r) for r in refs], fontsize=7.5, width=0.41, bullet="• ")
+            y = _paragraphs(fig, x, y - 0.03, [str(r) for r in refs], fontsize=7.5, width=0.37, bullet="• ")
         caveats = scr.get("not_verified") or []
         if caveats:
             fig.text(x, y - 0.015, "Not verified against the sources", fontsize=11, weight="bold", va="top")
-            _paragraphs(fig, x, y - 0.045, [str(c) for c in caveats], fontsize=7.5, width=0.41, bullet="• ")
+            _paragraphs(fig, x, y - 0.045, [str(c) for c in caveats], fontsize=7.5, width=0.37, bullet="• ")
     return draw
 
 
@@ -1187,7 +1417,8 @@ def _folder_listing(folder: Path, skip=()):
             continue
         if p.is_dir():
             files = [f for f in p.rglob("*") if f.is_file()]
-            rows.append([p.name + "/", f"{len(files)} files", _size(sum(f.stat().st_size for f in files))])
+            rows.append([p.name + "/", f"{len(files)} file{'' if len(files) == 1 else 's'}",
+                         _size(sum(f.stat().st_size for f in files))])
         else:
             rows.append([p.name, _dt.datetime.fromtimestamp(p.stat().st_mtime).strftime("%Y-%m-%d %H:%M"),
                          _size(p.stat().st_size)])
@@ -1202,6 +1433,14 @@ def _size(n):
     return str(n)
 
 
+def _in_groups(token: str, group: int = 32) -> str:
+    """A long unbroken token (a hash) in lines of ``group`` characters, so that it stays inside its table cell
+    (a hex digit is wider than the average character the table's wrapping assumes)."""
+    if " " in token or len(token) <= group:
+        return token
+    return "\n".join(token[k:k + group] for k in range(0, len(token), group))
+
+
 def _provenance_page(case, made_files):
     def draw(fig):
         s = case.summary
@@ -1209,7 +1448,7 @@ def _provenance_page(case, made_files):
                                             .isoformat(timespec="seconds") + " (summary.json written)")
         rows = [["landsurge version", str(s.get("landsurge_version", "n/a"))],
                 ["git revision", str(s.get("git_revision") or "not recorded")],
-                ["scene hash (SHA-256)", str(s.get("scene_hash", "n/a"))],
+                ["scene hash (SHA-256)", _in_groups(str(s.get("scene_hash", "n/a")))],
                 ["run finished", str(finished)],
                 ["report built", _dt.datetime.now().isoformat(timespec="seconds")],
                 ["machine", str(s.get("machine", "n/a"))],
@@ -1218,6 +1457,11 @@ def _provenance_page(case, made_files):
                 ["time steps / simulated time", f"{s.get('n_steps', 'n/a')} / {fmt(_get(s, 'simulated_time_s'), 's')}"],
                 ["throughput", fmt(_get(s, "particle_steps_per_s"), "particle steps per s")],
                 ["result folder", str(case.dir.resolve())]]
+        if s.get("fidelity") == "screening":   # no SPH run: say what ran instead of zero steps
+            rows = [r for r in rows if r[0] not in ("time steps / simulated time", "throughput")]
+            rows[[r[0] for r in rows].index("run time / compile time")] = [
+                "run", f"{s.get('method') or 'the empirical screening only (no SPH run)'}, "
+                       f"{fmt(_get(s, 'run_time_s'), 's')}"]
         fig.text(0.05, 0.895, "Run", fontsize=11, weight="bold", va="top")
         y_run = _table(fig, 0.05, 0.87, [0.13, 0.33], ["Item", "Value"], rows, fontsize=8.5)
         listing = _folder_listing(case.dir, skip=("report.pdf",))
@@ -1310,7 +1554,7 @@ def write_animation(result_dir, *, fps=12, dpi=100, out_stem="animation", max_gi
     kind_all, body_all = np.asarray(fr["kind"]), np.asarray(fr["body"])
     speed_all = np.asarray(fr["speed"], dtype=np.float64)
     fl = kind_all == 0
-    vmax = float(np.nanpercentile(speed_all[fl], 99.5)) if fl.any() else 1.0
+    vmax = run_speed_scale(result_dir)  # the scale of the snapshots too: all frames and snapshots pooled
     ground = (np.asarray(fr.get("ground_x", np.zeros(0)), dtype=float),
               np.asarray(fr.get("ground_z", np.zeros(0)), dtype=float))
     if scene.valley is not None:
@@ -1342,8 +1586,10 @@ def write_animation(result_dir, *, fps=12, dpi=100, out_stem="animation", max_gi
         ax.set_ylabel("z (m)")
         size = _marker_size(ax, limits, spacing, int(fl.sum() / times.size))
         _draw_ground(ax, scene, ground, size)
-        mappable = matplotlib.cm.ScalarMappable(Normalize(0.0, max(vmax, 1e-9)), "viridis")
-        fig.colorbar(mappable, cax=fig.add_axes(cax_rect), label="water speed (m/s)")
+        mappable = matplotlib.cm.ScalarMappable(Normalize(0.0, max(vmax, 1e-9)), SPEED_CMAP)
+        bar = fig.colorbar(mappable, cax=fig.add_axes(cax_rect), extend="max")
+        bar.set_label(speed_label(vmax), fontsize=7)
+        bar.ax.tick_params(labelsize=7)
         title = fig.text(ax_rect[0], 1.0 - 0.2 / fig_h, "", fontsize=10, va="center", animated=True)
         canvas.draw()
         background = canvas.copy_from_bbox(fig.bbox)
@@ -1410,6 +1656,10 @@ def build_case_report(result_dir, *, animation: bool = True) -> Path:
     if animation and (case.dir / "frames.npz").is_file():
         anim = write_animation(case.dir)
         anim_note = f"animation of the particles: {anim.name}" if anim else "no animation: frames.npz is empty"
+    elif (case.dir / "frames.npz").is_file():   # not rebuilt this time: name the one a run made, if any
+        made = [p.name for p in (case.dir / "animation.mp4", case.dir / "animation.gif") if p.is_file()]
+        anim_note = (f"animation of the particles: {made[0]}" if made else
+                     "animation not made (report built without it; `landsurge report DIR` makes it)")
     kind = "landsurge case report"
     pages = _Pages(case.name, kind)
     with matplotlib.rc_context(RC):
@@ -1452,7 +1702,8 @@ def build_case_report(result_dir, *, animation: bool = True) -> Path:
         if diag is not None:
             pages.add("Solver diagnostics", _diagnostics_page(case, graphics, diag))
         if case.valley and case.scene.slide is not None:
-            pages.add("Empirical screening next to the SPH results", _screening_page(case))
+            pages.add("Empirical screening" if case.summary.get("fidelity") == "screening" else
+                      "Empirical screening next to the SPH results", _screening_page(case))
             if case.screening is not None and case.screening.get("validity"):
                 pages.add("Empirical screening: validity and references", _validity_page(case))
         made = ["report.pdf", "report/"] + ([anim.name] if anim else [])
@@ -1472,10 +1723,23 @@ SCREEN_PAIRS = [("max_wave_amplitude_m", "screen_amplitude_max_m", "max wave amp
 
 # scene fields that describe a case in words (not inputs to plot results against)
 TEXT_FIELDS = ("description", "name")
+# relative tolerance of "the same value" when a case's input is compared with the base scene's
+SAME_VALUE_REL_TOL = 1e-9
+FADED_COLOR = "#c8c8c8"
+
+
+def _overtopped(row) -> bool:
+    """Whether a summary row's run-up was cut off by the end of the modelled far bank (a lower bound)."""
+    return str(row.get("runup_status", "")).strip() == "overtopped"
 
 
 def _is_ok(status):
     return str(status).strip().lower() == "ok"
+
+
+def _is_invalid(status):
+    """A row that failed validation (status 'invalid: ...'): its scene never built, so its inputs never ran."""
+    return str(status).strip().lower().startswith("invalid")
 
 
 def _numeric(series):
@@ -1485,6 +1749,158 @@ def _numeric(series):
     if values.notna().sum() == series.notna().sum() and values.notna().any():
         return values
     return None
+
+
+def _comparable(value):
+    """An input value from summary.csv or from batch.json in one form, so that the two compare: None for a
+    missing value, numbers as float, text read back as the YAML the batch wrote it as ('[1, 2]' in summary.csv
+    is the list [1, 2] of batch.json, '2600' is 2600.0), lists and mappings element by element."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    if value is None or isinstance(value, bool):
+        return value
+    if isinstance(value, (int, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, str):
+        import yaml
+
+        text = value.strip()
+        if not text:
+            return None
+        try:
+            parsed = yaml.safe_load(text)
+        except yaml.YAMLError:
+            return text
+        if isinstance(parsed, str):
+            return parsed
+        return _comparable(parsed) if parsed is None or isinstance(parsed, (bool, int, float, list, dict)) else text
+    if isinstance(value, (list, tuple)):
+        return [_comparable(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _comparable(v) for k, v in value.items()}
+    return str(value)
+
+
+def _same_comparable(a, b, rel_tol):
+    if isinstance(a, bool) or isinstance(b, bool):
+        return isinstance(a, bool) and isinstance(b, bool) and a == b
+    if isinstance(a, float) and isinstance(b, float):
+        return math.isclose(a, b, rel_tol=rel_tol, abs_tol=0.0)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_same_comparable(x, y, rel_tol) for x, y in zip(a, b))
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same_comparable(a[k], b[k], rel_tol) for k in a)
+    return a == b
+
+
+def _same_value(a, b, rel_tol=SAME_VALUE_REL_TOL) -> bool:
+    """Whether two values of an input are the same: numbers to a relative tolerance (a value read back from
+    summary.csv against the base scene's from batch.json), text, flags, lists and missing values exactly."""
+    return _same_comparable(_comparable(a), _comparable(b), rel_tol)
+
+
+def _input_text(value) -> str:
+    """An input value as a table would give it: numbers to 6 significant figures (an input is not a result to
+    round to 3: a start of 23.16 m stays 23.16), lists as one-line YAML, an unset value as 'none'."""
+    value = _comparable(value)
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, str):
+        return value
+    from .table import yaml_value
+
+    text = yaml_value(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def cases_varying_only(table, label, base_values, input_labels):
+    """Which rows of ``table`` show the effect of the input column ``label`` alone: the rows equal to the base
+    in every other column of ``input_labels`` (the base case itself and the cases that vary only ``label``).
+    ``base_values`` maps a column to its base value; a column it lacks has no base, so no row equals it.
+    Returns a boolean Series on the table's index."""
+    alone = pd.Series(True, index=table.index)
+    for other in input_labels:
+        if other == label or other not in table:
+            continue
+        if other not in base_values:
+            return pd.Series(False, index=table.index)
+        base = base_values[other]
+        alone &= table[other].map(lambda value, base=base: _same_value(value, base)).astype(bool)
+    return alone
+
+
+def most_common_values(table, input_labels):
+    """Each input column's most common value among the valid rows (status not 'invalid: ...'), the earliest
+    row's value on a tie: the stand-in base for a batch.json that does not record the base scene's values."""
+    valid = table[~table["status"].map(_is_invalid)] if "status" in table else table
+    common = {}
+    for label in input_labels:
+        if label not in valid:
+            continue
+        groups = _value_groups(valid[label])
+        if groups:
+            common[label] = max(groups, key=lambda group: group[1])[0]
+    return common
+
+
+def _base_values(batch, table, inputs):
+    """The base value of each input column (column -> value) and, in words, where it comes from: the base
+    scene's values that the batch recorded in batch.json (``base_inputs``), else the most common value of each
+    column among the valid cases."""
+    recorded = batch.get("base_inputs")
+    if isinstance(recorded, dict):
+        values = {label: recorded[path] for path, label in inputs if path in recorded}
+        missing = [label for _, label in inputs if label not in values]
+        note = "base: the base scene's values (recorded in batch.json)"
+        if missing:
+            values.update(most_common_values(table, missing))
+            note += (f"; for {', '.join(missing)}, which batch.json does not record, the most common value among "
+                     "the valid cases")
+        return values, note
+    several = batch.get("base_inputs_by_scene") or (isinstance(batch.get("base_scene"), list)
+                                                    and len(batch["base_scene"]) > 1)
+    why = ("the cases have several base scenes, which may also differ in fields that are not table columns"
+           if several else "batch.json does not record the base scene's values")
+    return (most_common_values(table, [label for _, label in inputs]),
+            f"base: the most common value of each input among the valid cases (the earliest case's on a tie), "
+            f"as {why}")
+
+
+def _value_groups(values) -> list[list]:
+    """The different values (:func:`_same_value`) of a column as [value, count], in the order of their first
+    appearance.  A column of numbers is grouped in sorted order, so a batch of thousands of cases stays fast;
+    any other column value by value."""
+    values = list(values)
+    comparable = [_comparable(value) for value in values]
+    if all(isinstance(c, float) or c is None for c in comparable):
+        members: list[list[int]] = []         # the rows of each group
+        missing = [k for k, c in enumerate(comparable) if c is None]
+        for k in sorted((k for k, c in enumerate(comparable) if c is not None), key=lambda k: comparable[k]):
+            if not members or not math.isclose(comparable[k], comparable[members[-1][0]],
+                                               rel_tol=SAME_VALUE_REL_TOL, abs_tol=0.0):
+                members.append([])
+            members[-1].append(k)
+        if missing:
+            members.append(missing)
+        return [[values[min(rows)], len(rows)] for rows in sorted(members, key=min)]
+    groups: list[list] = []
+    for value in values:
+        for group in groups:
+            if _same_value(value, group[0]):
+                group[1] += 1
+                break
+        else:
+            groups.append([value, 1])
+    return groups
+
+
+def _distinct_count(values) -> int:
+    """How many different values (:func:`_same_value`) a column holds."""
+    return len(_value_groups(values))
 
 
 def _case_errors(batch, table):
@@ -1503,13 +1919,22 @@ def _case_errors(batch, table):
     return errors
 
 
-def _batch_title_page(name, batch, table, inputs, fixed, errors):
-    def draw(fig):
+def _batch_title_page(name, batch, table, inputs, fixed, errors, base_values=None, base_note=None):
+    """The summary page: the batch, its varied inputs (ranges over the valid cases only: a rejected value
+    never ran), the extremes and the failures; in 10 pt, or smaller where that lets it end above the footer."""
+    valid = table[~table["status"].map(_is_invalid)] if "status" in table else table
+    n_invalid = len(table) - len(valid)
+    base_values = base_values or {}
+
+    def body(fig, size):
+        gap = size / 10.0
         ok = int(table["status"].map(_is_ok).sum()) if "status" in table else 0
         fig.text(0.05, 0.87, name, fontsize=22, weight="bold", va="top")
         listed = [str(c.get("case_id") if isinstance(c, dict) else c) for c in batch.get("cases") or []]
         missing = [c for c in listed if c not in set(table["case_id"].astype(str))]
         count = f"{len(table)}: {ok} ok, {len(table) - ok} failed"
+        if n_invalid:
+            count += f" ({n_invalid} invalid)"
         if missing:
             count += f"; {len(missing)} not finished ({', '.join(missing[:8])}{' ...' if len(missing) > 8 else ''})"
         base = batch.get("base_scene", "n/a")
@@ -1519,25 +1944,41 @@ def _batch_title_page(name, batch, table, inputs, fixed, errors):
                 ["Wall time of the batch", fmt(batch.get("wall_time_s"), "s")],
                 ["Workers / scheduler", f"{batch.get('workers', 'n/a')} / {batch.get('scheduler', 'n/a')}"],
                 ["Started / finished", f"{batch.get('started', 'n/a')} / {batch.get('finished', 'n/a')}"]]
-        y = _table(fig, 0.05, 0.79, [0.2, 0.7], ["Item", "Value"], rows, fontsize=10)
-        fig.text(0.05, y - 0.035, "Varied inputs", fontsize=12, weight="bold", va="top")
+        y = _table(fig, 0.05, 0.79, [0.2, 0.7], ["Item", "Value"], rows, fontsize=size)
+        if errors:
+            fig.text(0.05, y - 0.02 * gap, f"{len(errors)} case(s) failed (errors on the table pages)",
+                     fontsize=size + 1, weight="bold", va="top", color="#b00020")
+            y -= 0.035 * gap
+        fig.text(0.05, y - 0.035 * gap, "Varied inputs", fontsize=size + 2, weight="bold", va="top")
         vrows = []
         for path, label in inputs:
-            col = table[label]
+            col = valid[label]
             num = _numeric(col)
-            values = sorted(col.dropna().astype(str).unique()) if num is None else None
-            span = (", ".join(values) if num is None else
-                    f"{fmt(num.min())} to {fmt(num.max())}")
-            vrows.append([label, path, str(col.nunique()), span])
+            if num is None:
+                span = ", ".join(sorted(col.dropna().astype(str).unique()))
+            elif math.isclose(float(num.min()), float(num.max()), rel_tol=SAME_VALUE_REL_TOL):
+                span = fmt(num.min())
+            else:
+                span = f"{fmt(num.min())} to {fmt(num.max())}"
+            vrows.append([label, path, str(col.nunique()), span,
+                          _input_text(base_values[label]) if label in base_values else "n/a"])
         if vrows:
-            y = _table(fig, 0.05, y - 0.065, [0.22, 0.25, 0.12, 0.31], ["Column", "Scene field", "distinct values",
-                                                                     "range"], vrows, fontsize=9)
+            y = _table(fig, 0.05, y - 0.065 * gap, [0.2, 0.22, 0.1, 0.26, 0.12],
+                       ["Column", "Scene field", "distinct values", "range", "base"], vrows, fontsize=size - 1)
         else:
-            y = _paragraphs(fig, 0.05, y - 0.065, ["none: every case has the same inputs"], fontsize=10)
+            y = _paragraphs(fig, 0.05, y - 0.065 * gap, ["none: every case has the same inputs"], fontsize=size)
+        notes = []
+        if n_invalid:
+            notes.append(f"Distinct values and ranges over the {len(valid)} valid case(s): the {n_invalid} row(s) "
+                         "that failed validation are left out (their values are on the table pages).")
+        if vrows and base_note:
+            notes.append(base_note[0].upper() + base_note[1:] + ".")
         if fixed:
-            same = "; ".join(f"{lab} = {table[lab].dropna().iloc[0] if table[lab].notna().any() else 'empty'}"
-                             for _, lab in fixed)
-            y = _paragraphs(fig, 0.05, y - 0.02, [f"Same in every case: {same}"], fontsize=9, width=0.9)
+            same = "; ".join(f"{lab} = {_input_text(valid[lab].dropna().iloc[0])}" if valid[lab].notna().any()
+                             else f"{lab} = empty" for _, lab in fixed)
+            notes.append(f"Same in every {'valid ' if n_invalid else ''}case: {same}")
+        if notes:
+            y = _paragraphs(fig, 0.05, y - 0.02 * gap, notes, fontsize=size - 1, width=0.9)
         if ok:
             okt = table[table["status"].map(_is_ok)]
             lines = []
@@ -1545,13 +1986,22 @@ def _batch_title_page(name, batch, table, inputs, fixed, errors):
                 if col in okt and pd.to_numeric(okt[col], errors="coerce").notna().any():
                     v = pd.to_numeric(okt[col], errors="coerce")
                     k = v.idxmax()
-                    lines.append(f"Largest {label.split(' (')[0]}: {fmt(v[k], label.split('(')[-1].rstrip(')'))} "
+                    bound = "≥ " if col == "max_runup_m" and _overtopped(okt.loc[k]) else ""
+                    lines.append(f"Largest {label.split(' (')[0]}: {bound}{fmt(v[k], label.split('(')[-1].rstrip(')'))} "
                                  f"in case {okt.loc[k, 'case_id']}")
-            fig.text(0.05, y - 0.035, "Extremes over the ok cases", fontsize=12, weight="bold", va="top")
-            y = _paragraphs(fig, 0.05, y - 0.07, lines, fontsize=10, bullet="• ")
-        if errors:
-            fig.text(0.05, y - 0.02, f"{len(errors)} case(s) failed (errors on the table pages)", fontsize=11,
-                     weight="bold", va="top", color="#b00020")
+            cut = [str(c) for c, (_, r) in zip(okt["case_id"], okt.iterrows()) if _overtopped(r)]
+            if cut:
+                lines.append(f"Run-up cut off by the end of the modelled far bank in {len(cut)} case(s) "
+                             f"({', '.join(cut[:8])}{' ...' if len(cut) > 8 else ''}): their run-ups are lower bounds")
+            fig.text(0.05, y - 0.035 * gap, "Extremes over the ok cases", fontsize=size + 2, weight="bold",
+                     va="top")
+            y = _paragraphs(fig, 0.05, y - 0.07 * gap, lines, fontsize=size, bullet="• ")
+        return y
+
+    size = next((size for size in (10.0, 9.0, 8.0) if body(Figure(figsize=PAGE), size) >= 0.06), 7.0)
+
+    def draw(fig):
+        body(fig, size)
     return draw
 
 
@@ -1598,6 +2048,8 @@ def _batch_table_pages(table, inputs, errors, notes=None):
                 row.append("—")
             elif unit == "%":
                 row.append(fmt(100.0 * float(v), "", sig) if pd.notna(v) else "n/a")
+            elif key == "max_runup_m" and _overtopped(r):
+                row.append("≥ " + fmt(v, "", sig) + " overtopped" if pd.notna(v) else "n/a")
             else:
                 row.append(fmt(v, "", sig) if pd.notna(v) else "n/a")
         rows.append(row)
@@ -1637,76 +2089,140 @@ def _batch_table_pages(table, inputs, errors, notes=None):
     return pages
 
 
-def _draw_against(table, label, results, path=None):
+def _draw_against(table, label, results, path=None, base_values=None, input_labels=(), base_note=""):
+    """Each result against one input.  Only the base case and the cases that differ from the base in this
+    input alone (:func:`cases_varying_only`) show its effect: they are drawn filled and, for a numeric input,
+    joined in its order; the other ok cases also vary other inputs, so they are drawn faded and never joined,
+    and no other input's trend reads as this one's.  Without ``base_values`` every case is drawn filled."""
     ok = table[table["status"].map(_is_ok)]
-    num = _numeric(table[label])
+    alone = (cases_varying_only(ok, label, base_values, input_labels) if base_values is not None
+             else pd.Series(True, index=ok.index))
+    num = _numeric(ok[label]) if len(ok) else None
+    base = base_values.get(label) if base_values else None
+    base_x = _comparable(base) if num is not None else None
+    base_x = base_x if isinstance(base_x, float) else None
+    distinct_alone = _distinct_count(ok.loc[alone, label])
+    filled_label = (f"the base case and the cases that vary only {label}" if base_values is not None
+                    else "the ok cases")
+    faded_label = "cases that also vary other inputs"
+    # the faded cases away from the base value vary this input together with others: they are named
+    confounded = ~alone & ~ok[label].map(lambda value: _same_value(value, base)).astype(bool)
+
+    notes = [(f"filled: {filled_label}; faded: {faded_label} ({int((~alone).sum())})"
+              + (f"; dotted line: the base value {_input_text(base)}" if base_x is not None else
+                 f"; base value {_input_text(base)}" if base_values is not None else ""), "#555555", 8.0),
+             ((base_note + "; " if base_note else "") + "ok cases only; failed cases are listed on the table pages",
+              "#555555", 8.0)]
+    if base_values is not None and distinct_alone < 2:
+        notes.insert(0, (f"No two ok cases differ in {label} alone: the filled points show at most one value of "
+                         f"it and the faded ones mix the effects of several inputs, so no trend of {label} can be "
+                         "read here.", "#b00020", 8.5))
+    # wrapped to the page's width, stacked up from the bottom of the graphic
+    note_lines = [(text, color, size) for note, color, size in notes
+                  for text in textwrap.wrap(note, width=150, break_on_hyphens=False)]
 
     def draw(c):
-        gs = c.add_gridspec(2, 2, left=0.08, right=0.98, bottom=0.1, top=0.95, hspace=0.35, wspace=0.25)
+        gs = c.add_gridspec(2, 2, left=0.08, right=0.98, bottom=0.09 + 0.028 * len(note_lines), top=0.9,
+                            hspace=0.35, wspace=0.25)
+        if num is None:
+            cats = sorted(ok[label].astype(str).unique())
+            x = ok[label].astype(str).map({cat: i for i, cat in enumerate(cats)}).astype(float)
+        else:
+            x = num
         for k, (col, ylabel) in enumerate(results):
             ax = c.add_subplot(gs[k // 2, k % 2])
-            y = pd.to_numeric(ok[col], errors="coerce") if col in ok else pd.Series(dtype=float)
+            y = pd.to_numeric(ok[col], errors="coerce") if col in ok else pd.Series(np.nan, index=ok.index)
+            if (~alone).any():
+                ax.plot(x[~alone].to_numpy(), y[~alone].to_numpy(), "o", color=FADED_COLOR, ms=5, zorder=2,
+                        label=faded_label)
+                if confounded.sum() <= 15:
+                    for cid, xi, yi in zip(ok["case_id"][confounded], x[confounded], y[confounded]):
+                        if np.isfinite(xi) and np.isfinite(yi):
+                            ax.annotate(str(cid), (xi, yi), xytext=(4, 2), textcoords="offset points",
+                                        fontsize=6.5, color="#888888")
+            order = np.argsort(x[alone].to_numpy(), kind="stable")
+            ax.plot(x[alone].to_numpy()[order], y[alone].to_numpy()[order], "-o" if num is not None else "o",
+                    color="tab:blue", lw=1.0, ms=6, zorder=3, label=filled_label)
+            if base_x is not None:
+                ax.axvline(base_x, color="#777777", ls=":", lw=0.9, zorder=1, label="the base value")
+            if not y.notna().any():
+                ax.text(0.5, 0.5, "no value in any ok case", transform=ax.transAxes, ha="center", va="center",
+                        fontsize=9, color="#555555")
             if num is None:
-                cats = sorted(table[label].astype(str).unique())
-                pos = ok[label].astype(str).map({cat: i for i, cat in enumerate(cats)})
-                ax.plot(pos, y, "o", color="tab:blue", ms=6, alpha=0.8)
                 ax.set_xticks(range(len(cats)), cats)
                 ax.set_xlim(-0.5, len(cats) - 0.5)
-            else:
-                x = pd.to_numeric(ok[label], errors="coerce")
-                order = np.argsort(x.to_numpy())
-                ax.plot(x.to_numpy()[order], y.to_numpy()[order], "o", color="tab:blue", ms=6, alpha=0.8)
             ax.set_xlabel(label if not path or path == label else f"{label} (scene field {path})")
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)
-        c.text(0.5, 0.005, "ok cases only; failed cases are listed on the table pages", ha="center", va="bottom",
-               fontsize=8, color="#555555")
+        if c.axes:
+            handles, names = c.axes[0].get_legend_handles_labels()
+            c.legend(handles, names, loc="upper center", ncol=len(names), fontsize=8, frameon=False)
+        for k, (text, color, size) in enumerate(reversed(note_lines)):
+            c.text(0.5, 0.005 + 0.028 * k, text, ha="center", va="bottom", fontsize=size, color=color)
     return draw
 
 
 def _volume(table, batch):
+    """The slide's cross-section (length x thickness, m^2) of every case, with its name, unit and formula in
+    words, when both are input columns; else Nones."""
     paths = batch.get("input_columns") or []
     labels = batch.get("input_column_labels") or paths
-    lookup = dict(zip(paths, labels))
-    length, thick = lookup.get("slide.length_m"), lookup.get("slide.thickness_m")
+    column = {p: p if p in table else lab for p, lab in zip(paths, labels)}
+    length, thick = column.get("slide.length_m"), column.get("slide.thickness_m")
     if length in table and thick in table:
         return (pd.to_numeric(table[length], errors="coerce") * pd.to_numeric(table[thick], errors="coerce"),
-                f"slide cross-section {length} × {thick} (m²)")
-    return None, None
+                "slide cross-section", "m²", f"{length} × {thick}")
+    return None, None, None, None
 
 
-def _draw_amplitude_vs_impact(table, volume, vlabel, inputs):
+def _draw_amplitude_vs_impact(table, colour, name, unit, formula, inputs):
+    """Amplitude and run-up against the impact speed over the ok cases, coloured by the slide's cross-section
+    (``colour``: values on the table's index) or else by the first varied input.  A colour that takes one value
+    over the drawn cases gets no colour bar (a bar over one value would show a made-up range): the plot says
+    'all cases: NAME VALUE' instead."""
     okmask = table["status"].map(_is_ok)
     ok = table[okmask]
+    clabel = None
+    if colour is not None:
+        colour = pd.to_numeric(colour[okmask], errors="coerce")
+        clabel = f"{name} {formula} ({unit})" if formula else f"{name} ({unit})"
+    elif inputs and len(ok) and _numeric(ok[inputs[0][1]]) is not None:
+        from .table import unit_of
+
+        colour, name, formula = pd.to_numeric(ok[inputs[0][1]], errors="coerce"), inputs[0][1], ""
+        unit = unit_of(inputs[0][0])
+        clabel = f"{name} ({unit})" if unit else name
+    if colour is not None and not colour.notna().any():
+        colour = None
+    x_all = pd.to_numeric(ok["impact_speed_mps"], errors="coerce") if "impact_speed_mps" in ok else None
+    drawn = pd.Series(False, index=ok.index)
+    for col in ("max_wave_amplitude_m", "max_runup_m"):
+        if col in ok and x_all is not None:
+            drawn |= x_all.notna() & pd.to_numeric(ok[col], errors="coerce").notna()
+    single = None      # the one colour value of every drawn case
+    norm = None
+    if colour is not None:
+        drawn &= colour.notna()
+        values = colour[drawn] if drawn.any() else colour.dropna()
+        lo, hi = float(values.min()), float(values.max())
+        if math.isclose(lo, hi, rel_tol=SAME_VALUE_REL_TOL):
+            single, colour = lo, None
+        else:
+            norm = Normalize(lo, hi)
 
     def draw(c):
-        gs = c.add_gridspec(1, 3, width_ratios=[1, 1, 0.04], left=0.07, right=0.92, bottom=0.12, top=0.93,
+        gs = c.add_gridspec(1, 3, width_ratios=[1, 1, 0.04], left=0.07, right=0.92, bottom=0.12, top=0.9,
                             wspace=0.3)
-        if volume is not None:
-            colour, clabel = volume[okmask], vlabel
-        elif inputs and _numeric(table[inputs[0][1]]) is not None:
-            colour, clabel = pd.to_numeric(ok[inputs[0][1]], errors="coerce"), inputs[0][1]
-        else:
-            colour, clabel = None, None
         art = None
-        norm = None
-        if colour is not None:
-            colour = pd.to_numeric(colour, errors="coerce")
-            if colour.notna().any():
-                lo, hi = float(colour.min()), float(colour.max())
-                norm = Normalize(lo, hi if hi > lo else lo + 1.0)
-            else:
-                colour = None
         for k, (col, ylabel) in enumerate([("max_wave_amplitude_m", "max wave amplitude (m)"),
                                            ("max_runup_m", "max run-up (m)")]):
             ax = c.add_subplot(gs[k])
-            if col in ok and "impact_speed_mps" in ok:
-                x = pd.to_numeric(ok["impact_speed_mps"], errors="coerce")
+            if col in ok and x_all is not None:
                 y = pd.to_numeric(ok[col], errors="coerce")
-                good = (x.notna() & y.notna()).to_numpy().copy()
+                good = (x_all.notna() & y.notna()).to_numpy().copy()
                 if colour is not None:
                     good &= colour.notna().to_numpy()
-                x, y = x[good], y[good]
+                x, y = x_all[good], y[good]
                 if colour is not None:
                     art = ax.scatter(x, y, c=colour[good], cmap="plasma", norm=norm, s=40, edgecolors="k",
                                      linewidths=0.4)
@@ -1718,8 +2234,11 @@ def _draw_amplitude_vs_impact(table, volume, vlabel, inputs):
             ax.set_xlabel("impact speed (m/s)")
             ax.set_ylabel(ylabel)
             ax.grid(alpha=0.3)
-        if colour is not None and art is not None:
+        if art is not None:
             c.colorbar(art, cax=c.add_subplot(gs[2]), label=clabel)
+        elif single is not None:
+            c.suptitle(f"all cases: {name} {fmt(single, unit)}" + (f" ({formula})" if formula else ""),
+                       fontsize=10, y=0.97)
     return draw
 
 
@@ -1774,11 +2293,19 @@ def build_batch_report(batch_dir) -> Path:
         table["status"] = "ok"
     paths = list(batch.get("input_columns") or [])
     labels = list(batch.get("input_column_labels") or paths)
+    # summary.csv names an input column by its scene path, not by the table's label: an alias such as dx_m is
+    # also the name of a run column (the run's spacing); a folder written with the labels has those
+    columns = [path if path in table else lab for path, lab in zip(paths, labels)]
     # free-text scene fields label a case; they are listed with the table, not plotted as inputs
-    notes = {str(r["case_id"]): str(r[lab]) for p, lab in zip(paths, labels) if p in TEXT_FIELDS and lab in table
-             for _, r in table.iterrows() if pd.notna(r[lab])}
-    inputs = [(p, lab) for p, lab in zip(paths, labels) if lab in table and p not in TEXT_FIELDS]
-    varied = [(p, lab) for p, lab in inputs if table[lab].nunique(dropna=True) > 1]
+    notes = {str(r["case_id"]): str(r[col]) for p, col in zip(paths, columns) if p in TEXT_FIELDS and col in table
+             for _, r in table.iterrows() if pd.notna(r[col])}
+    inputs = [(p, col) for p, col in zip(paths, columns) if col in table and p not in TEXT_FIELDS]
+    valid = ~table["status"].map(_is_invalid)
+    # the table pages show every column that differs between rows (a rejected value next to its error); the
+    # summary and the plots only the inputs that differ between the valid cases (a rejected value never ran)
+    differing = [(p, lab) for p, lab in inputs if table[lab].nunique(dropna=True) > 1]
+    varied = [(p, lab) for p, lab in inputs if _distinct_count(table.loc[valid, lab]) > 1]
+    base_values, base_note = _base_values(batch, table, varied)
     errors = _case_errors(batch, table)
     folder = batch_dir / "report"
     folder.mkdir(exist_ok=True)
@@ -1787,23 +2314,27 @@ def build_batch_report(batch_dir) -> Path:
     pages = _Pages(name, "landsurge batch report")
     with matplotlib.rc_context(RC):
         fixed = [(p, lab) for p, lab in inputs if (p, lab) not in varied]
-        pages.add(f"Batch {name}: summary", _batch_title_page(name, batch, table, varied, fixed, errors))
-        table_pages = _batch_table_pages(table, varied or inputs, errors, notes)
+        pages.add(f"Batch {name}: summary", _batch_title_page(name, batch, table, varied, fixed, errors,
+                                                              base_values, base_note))
+        table_pages = _batch_table_pages(table, differing or inputs, errors, notes)
         for k, draw in enumerate(table_pages, 1):
             pages.add(f"Results of every case ({k} of {len(table_pages)})", draw)
         results = [(c, lab) for c, lab in RESULTS if c in table]
         n_ok = int(table["status"].map(_is_ok).sum())
         if n_ok and results:
+            # an input that is the same in every valid case confounds nothing: only the varied ones are compared
+            varied_labels = [lab for _, lab in varied]
             for path, label in varied:
                 safe = "".join(ch if ch.isalnum() else "_" for ch in label)
                 pages.add(f"Results against {label}",
                           lambda fig, label=label, safe=safe, path=path: graphics.place(
-                              fig, CONTENT, _draw_against(table, label, results, path), f"against_{safe}.png"))
+                              fig, CONTENT, _draw_against(table, label, results, path, base_values, varied_labels,
+                                                          base_note), f"against_{safe}.png"))
             if "impact_speed_mps" in table:
-                volume, vlabel = _volume(table, batch)
+                colour = _volume(table, batch)
                 pages.add("Wave amplitude and run-up against the impact speed",
                           lambda fig: graphics.place(fig, CONTENT, _draw_amplitude_vs_impact(
-                              table, volume, vlabel, varied), "amplitude_vs_impact.png"))
+                              table, *colour, varied), "amplitude_vs_impact.png"))
             if any(p[0] in table and p[1] in table for p in SCREEN_PAIRS):
                 pages.add("Empirical screening against SPH",
                           lambda fig: graphics.place(fig, CONTENT, _draw_screen_vs_sph(table), "screening_vs_sph.png"))

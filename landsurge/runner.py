@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from .output.files import atomic_write_text, to_json_safe
@@ -24,10 +25,15 @@ def run_scene(scene: Scene, out_dir=None, *, progress=None, snapshots=True, plot
     if scene.valley is not None:
         from .valley_simulation import ValleySimulation
 
+        pre_run = []
         if scene.slide is not None:
-            write_screening(scene, out_dir)
+            bank = far_bank_warning(scene, write_screening(scene, out_dir))
+            if bank:
+                print(f"warning: {bank}", file=sys.stderr)
+                pre_run.append(bank)
 
         result = ValleySimulation(scene).run(out_dir, progress=progress, snapshots=snapshots, live=live)
+        result.summary["pre_run_warnings"] = pre_run
         annotate_resolution(scene, out_dir, result.summary)
         if plots:
             from .landslide_plots import plot_valley_results
@@ -60,6 +66,34 @@ def _report(out_dir) -> None:
         atomic_write_text(Path(out_dir) / "report_error.txt", traceback.format_exc())
         print(f"warning: report.pdf of {out_dir} not built ({type(err).__name__}: {err}); "
               f"see report_error.txt", file=sys.stderr)
+
+
+# the far bank should rise at least this many times the screening's run-up estimate above the still water: the SPH
+# waves of the shipped slope-profile study are 2-2.5 times the screening's amplitude (docs: studies)
+BANK_OVER_SCREENING_RUNUP = 2.5
+
+
+def far_bank_warning(scene: Scene, screening: dict) -> str | None:
+    """A warning, before the run, when the modelled far bank may be too low for the scene's own wave: its crest
+    above the still water under BANK_OVER_SCREENING_RUNUP times the screening's larger run-up estimate.  A run
+    whose water goes over the top of the bank reports its run-up as a lower bound (runup_status 'overtopped')."""
+    valley = scene.valley
+    if valley is None or valley.absorbing_end is not None or not isinstance(screening, dict):
+        return None
+    estimates = [v for v in (screening.get("runup_m"), screening.get("synolakis_runup_m"))
+                 if isinstance(v, (int, float)) and v > 0]
+    if not estimates:
+        return None
+    runup = max(estimates)
+    x_end, z_end = valley.profile_m[-1]
+    crest = float(z_end) - valley.water_level_m
+    if crest >= BANK_OVER_SCREENING_RUNUP * runup:
+        return None
+    return (f"the far bank's crest (x = {x_end:g} m) is {crest:.3g} m above the still water, less than "
+            f"{BANK_OVER_SCREENING_RUNUP:g} times the screening's run-up estimate of {runup:.3g} m (SPH waves are "
+            f"often 2-2.5 times the screening's): the water may go over the top of the model, and a run-up that "
+            f"reaches it is only a lower bound; extend valley.profile_m up the far bank to at least "
+            f"z = {valley.water_level_m + BANK_OVER_SCREENING_RUNUP * runup:.4g} m")
 
 
 def write_screening(scene: Scene, out_dir) -> dict:

@@ -497,7 +497,7 @@ def screen(inputs: ScreeningInputs) -> dict:
         validity["3d_r_over_h"] = _entry(float(x) / h, *RANGES_3D["r_over_h"], "3d")
         if w3["inside_impact_zone"]:
             three_d["note"] = ("r lies inside the impact zone r_0(gamma), where the manual gives no amplitude; "
-                               "the values at its edge are the *_at_impact_zone_m ones")
+                               "the values at its edge are the ones at the impact zone")
     three_d["inside_validity"] = all(v["inside"] for k, v in validity.items() if k.startswith("3d_"))
 
     # submerged slide (Watts et al.)
@@ -531,7 +531,7 @@ def screen(inputs: ScreeningInputs) -> dict:
         "synolakis_non_breaking": syn_ok,
         "synolakis_limit_H_over_h": syn_limit,
         "runup_basis": None if beta is None else (
-            "wave at distance_m (H, a, L = T c there)" if at is not None else
+            "the wave at the distance x (its H, a and L = T c there)" if at is not None else
             "maximum wave (H_M, a_M, L_M = T_M c_M): no distance given"),
         "3d": three_d,
         "submerged_slide": watts,
@@ -539,7 +539,7 @@ def screen(inputs: ScreeningInputs) -> dict:
         "inside_validity": bool(inside_validity),
         "inputs": dataclasses.asdict(inputs),
         "not_verified": [
-            "Mueller (1995) run-up relation and its validity ranges (runup_m)",
+            "Mueller (1995) run-up relation and its validity ranges (the run-up on the far bank)",
             "T(x) exponents: 9 P^(1/4) (x/h)^(5/16) used; one transcription has 9 P^(5/16) (x/h)^(1/4)",
             "the manual's wave-type classification (not computed)",
         ],
@@ -668,7 +668,7 @@ def scene_inputs(scene) -> tuple[ScreeningInputs, dict]:
     notes = []
     if submerged:
         notes.append("the slide starts under water: the subaerial (impulse product) relations see only its initial "
-                     "speed; its submerged-slide amplitude (Watts et al.) is in submerged_slide")
+                     "speed; the submerged slide amplitude (Watts et al.) is given beside them")
     elif cz0 <= level:
         notes.append("the slide's centroid starts at or below the water level: impact speed = initial speed")
     if speed <= 0.0:
@@ -683,8 +683,8 @@ def scene_inputs(scene) -> tuple[ScreeningInputs, dict]:
                            f"{x_wl:.2f} m) to the far-bank toe (last lowest profile point, x = {x_toe:.2f} m)"
                            if distance is not None else "no far bank below the water level: no distance"),
         "derivation": {
-            "width_basis": "per metre of width: slide_width_m = 1, slide_volume_m3 = cross-section area x 1 m",
-            "water_depth_basis": "valley.water_level_m - lowest profile z",
+            "width_basis": "per metre of width: slide width b = 1 m, slide volume = its cross-section area x 1 m",
+            "water_depth_basis": "the still-water level (valley.water_level_m) minus the lowest profile point",
             "slope_angle_basis": f"ground downslope angle where the path meets the water level (s = {s_wl:.2f} m)",
             "impact_speed_basis": ("Koerner energy line of the slide centroid from its start to the still-water "
                                    "level: v^2 = v0^2 + 2 g (dz - tan(delta) dx)"),
@@ -731,7 +731,7 @@ ROWS = [  # (key or dotted path, label, unit, validity keys the value depends on
     ("M", "relative slide mass M", "-", ["M"]),
     ("D", "relative slide density D", "-", ["D"]),
     ("V", "relative slide volume V", "-", ["V"]),
-    ("B", "relative slide width B (not in inside_validity)", "-", ["B"]),
+    ("B", "relative slide width B = b/h (reported only)", "-", ["B"]),
     ("P", "impulse product parameter P", "-", ["P"]),
     ("alpha_deg", "slide impact angle alpha", "deg", ["alpha_deg"]),
     ("wave_height_max_m", "maximum wave height H_M", "m", GEN_2D),
@@ -745,14 +745,22 @@ ROWS = [  # (key or dotted path, label, unit, validity keys the value depends on
     ("celerity_at_distance_mps", "wave celerity at x", "m/s", AT_2D),
     ("runup_m", "run-up on the far bank (Mueller 1995, unverified)", "m", AT_2D),
     ("synolakis_runup_m", "run-up, Synolakis (1987)", "m", AT_2D + ["synolakis_H_over_h"]),
+    ("submerged_slide.amplitude_m", "submerged slide amplitude (Watts et al.)", "m", KEYS_WATTS),
+]
+ROWS_3D = [  # the manual's 3D relations (a slide into a wide basin): printed on request (--3d) for a 2D scene
     ("3d.first_crest_at_impact_zone_m", "3D first crest at the impact zone", "m", KEYS_3D[:-1]),
     ("3d.first_crest_m", "3D first crest at (r, gamma)", "m", KEYS_3D),
     ("3d.first_trough_m", "3D first trough at (r, gamma)", "m", KEYS_3D),
     ("3d.second_crest_m", "3D second crest at (r, gamma)", "m", KEYS_3D),
-    ("submerged_slide.amplitude_m", "submerged slide amplitude (Watts et al.)", "m", KEYS_WATTS),
 ]
-SHORT = {"x_over_x_M": "x/x_M", "X": "x/h", "alpha_deg": "alpha", "synolakis_H_over_h": "a/h (Synolakis limit)",
+SHORT = {"x_over_x_M": "x/x_M", "X": "x/h", "alpha_deg": "alpha", "synolakis_H_over_h": "a/h at the run-up site",
          "3d_r_over_h": "3D r/h", "3d_alpha_deg": "3D alpha", "3d_gamma_deg": "3D gamma"}
+# what the short names stand for, said once under the table where they appear
+MEANINGS = {"X": "x/h: the distance over the depth", "x_over_x_M": "x/x_M: the distance over that of the maximum wave",
+            "synolakis_H_over_h": "a/h at the run-up site: the wave amplitude there over the depth, against "
+                                  "Synolakis' non-breaking limit 0.8183 (cot beta)^(-10/9)",
+            "3d_r_over_h": "3D r/h: the radial distance over the depth",
+            "B": "B = b/h: the slide width over the depth, reported only (the 2D relations do not contain it)"}
 
 
 def _get(result, key):
@@ -770,48 +778,106 @@ def _short(key: str) -> str:
     if key.startswith("3d_"):
         return "3D " + key[3:]
     if key.startswith("watts_"):
-        return key[6:]
+        return key[6:].replace("_over_", "/")
     return key
 
 
+def distinct_digits(value: float, bound: float, sig: int = 3, max_sig: int = 15) -> str:
+    """``value`` to ``sig`` significant figures, or to more where that reads the same as ``bound`` (printed as
+    ``{bound:g}``) or on the wrong side of it, so that a comparison with the bound shows the difference:
+    3.3312 against 3.33 -> '3.331' ('3.331 > 3.33', not '3.33 > 3.33')."""
+    value, shown = float(value), float(f"{float(bound):g}")
+    side = (value > bound) - (value < bound)
+    if not math.isfinite(value) or side == 0:
+        return f"{value:.{sig}g}"
+    for n in range(sig, max_sig + 1):
+        text = f"{value:.{n}g}"
+        v = float(text)
+        if (v > shown) - (v < shown) == side:
+            return text
+    return repr(value)
+
+
+def outside_text(key: str, entry: dict, name: Optional[str] = None) -> str:
+    """Why a validity entry is outside its range, in a reader's terms: 'F = 0.523 < 0.86', 'x/h = 2.08 < 2.7'
+    (``name``: the name to print, else the short name of ``key``)."""
+    value, (lo, hi) = entry.get("value"), (list(entry.get("range") or [None, None]) + [None, None])[:2]
+    name = name or _short(key)
+    if value is None:
+        return f"{name} undefined"
+    if lo is not None and value < lo:
+        return f"{name} = {distinct_digits(value, lo)} < {lo:g}"
+    if hi is not None and value > hi:
+        return f"{name} = {distinct_digits(value, hi)} > {hi:g}"
+    return f"{name} = {value:.3g}"
+
+
 def validity_text(validity: dict, keys) -> str:
-    """'inside validity range', or 'OUTSIDE validity range (F = 7.2 > 6.83; ...)' for the failing keys."""
+    """'inside validity range', or 'OUTSIDE validity range (F = 7.2 > 6.83, ...)' for the failing keys."""
     entries = [(k, validity[k]) for k in keys if k in validity]
     if not entries:
         return ""
-    bad = []
-    for key, entry in entries:
-        if entry["inside"]:
-            continue
-        value, (lo, hi) = entry["value"], entry["range"]
-        name = _short(key)
-        if value is None:
-            bad.append(f"{name} undefined")
-        elif lo is not None and value < lo:
-            bad.append(f"{name} = {value:.3g} < {lo:g}")
-        else:
-            bad.append(f"{name} = {value:.3g} > {hi:g}")
-    return "inside validity range" if not bad else f"OUTSIDE validity range ({'; '.join(bad)})"
+    bad = [outside_text(key, entry) for key, entry in entries if not entry["inside"]]
+    return "inside validity range" if not bad else f"OUTSIDE validity range ({', '.join(bad)})"
 
 
-def format_table(result: dict) -> str:
+def verdict_keys(validity: dict) -> list:
+    """The validity keys that decide ``inside_validity`` (see :func:`screen`), in order."""
+    return [k for k in list(INSIDE_VALIDITY_KEYS) + ["X", "x_over_x_M"] if k in validity]
+
+
+def validity_verdict(result: dict) -> str:
+    """Whether the 2D relations are used inside their validity ranges, in words: 'yes', or
+    'no (F = 0.523 < 0.86, alpha = 20 < 30, ...)'."""
+    validity = result.get("validity") or {}
+    if result.get("inside_validity"):
+        return "yes"
+    bad = [outside_text(k, validity[k]) for k in verdict_keys(validity) if not validity[k].get("inside", True)]
+    return "no" + (f" ({', '.join(bad)})" if bad else "")
+
+
+def _table_lines(result, rows, used):
     lines = []
-    if result.get("scene"):
-        lines.append(f"scene {result['scene']}: impact speed {result['impact_speed_mps']:.3g} m/s")
-        lines.append(f"distance: {result.get('distance_basis')}")
-    for key, label, unit, vkeys in ROWS:
+    for key, label, unit, vkeys in rows:
         value = _get(result, key)
         if value is None:
             continue
         text = f"{value:.4g}" if isinstance(value, float) else str(value)
         status = validity_text(result["validity"], vkeys)
+        used.update(k for k in vkeys + [key] if k in result["validity"] and
+                    (k == key or not result["validity"][k]["inside"]))
         lines.append(f"{label:<52} {text:>10} {unit:<4} {status}".rstrip())
+    return lines
+
+
+def format_table(result: dict, three_d: bool = True) -> str:
+    """The screening as text: the 2D relations and run-up, each value with its validity, the verdict in words,
+    what the short names mean; the 3D relations (a slide into a wide basin) only with ``three_d``."""
+    lines, used = [], set()
+    if result.get("scene"):
+        lines.append(f"scene {result['scene']}: impact speed {result['impact_speed_mps']:.3g} m/s")
+        lines.append(f"distance: {result.get('distance_basis')}")
+    lines += _table_lines(result, ROWS, used)
     if result.get("synolakis_non_breaking") is not None:
-        lines.append(f"{'Synolakis non-breaking':<52} {str(result['synolakis_non_breaking']):>10}")
-    three_d = result.get("3d") or {}
-    if three_d.get("note"):
-        lines.append(f"3D: {three_d['note']}")
-    lines.append(f"{'all 2D parameters inside validity':<52} {str(result['inside_validity']):>10}")
+        lines.append(f"{'Synolakis: the wave runs up without breaking':<52} "
+                     f"{'yes' if result['synolakis_non_breaking'] else 'no':>10}")
+    lines.append(f"inside the formulas' validity ranges (2D): {validity_verdict(result)}")
+    three = result.get("3d") or {}
+    if three_d:
+        block = _table_lines(result, ROWS_3D, used)
+        if block or three.get("note"):
+            lines.append("")
+            lines.append("3D relations (a slide into a wide basin; optional):")
+            lines += block
+            if three.get("note"):
+                lines.append(f"3D: {three['note']}")
+    elif any(_get(result, key) is not None for key, *_ in ROWS_3D):
+        lines.append("(the relations for a slide into a wide basin are left out for a 2D cross-section: "
+                     "--3d adds them)")
+    notes = [MEANINGS[k] for k in MEANINGS if k in used]
+    if notes:
+        lines.append("")
+        lines += [f"  {n}" for n in notes]
     return "\n".join(lines)
 
 
@@ -831,8 +897,11 @@ def _option(field, help_text):
 @_option("distance_m", "distance x (2D) / radial distance r (3D) from the impact (m)")
 @_option("angle_deg", "3D wave propagation angle gamma (deg, 0 = slide direction)")
 @_option("far_bank_angle_deg", "far-bank (run-up) slope angle beta (deg, 0-90)")
+@click.option("--3d/--no-3d", "three_d", default=None,
+              help="print the manual's 3D relations (a slide into a wide basin); default: off for a scene file "
+              "(a 2D cross-section), on for a slide given by flags")
 @click.option("--json", "as_json", is_flag=True, help="print the full result as JSON")
-def screening_command(scene_file, as_json, **values):
+def screening_command(scene_file, as_json, three_d, **values):
     """Empirical impulse-wave screening (Heller et al. 2009; Evers et al. 2019) of SCENE_FILE or of the given
     slide; flags override the values derived from the scene."""
     from .scene import SceneError, load_scene
@@ -872,4 +941,4 @@ def screening_command(scene_file, as_json, **values):
     if as_json:
         click.echo(json.dumps(result, indent=2))
     else:
-        click.echo(format_table(result))
+        click.echo(format_table(result, three_d=(scene_file is None) if three_d is None else three_d))

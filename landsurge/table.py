@@ -108,7 +108,7 @@ _MEANINGS = {
 
 # examples of the YAML-text columns
 _EXAMPLES = {
-    "valley.profile_m": "[[0, 72], [82.42, 42], [124.42, 0], [164.42, 0], [342.63, 72]]",
+    "valley.profile_m": "[[0, 72], [82.42, 42], [124.42, 0], [164.42, 0], [411.93, 100]]",
     "slide.vertices_m": "[[0, 0], [40, 0], [20, 10]]",
     "gauges": "[{name: G1, x_m: 110.0}, {name: G2, x_m: 170.0}]",
     "probes": "[{name: P1, kind: pressure, x_m: 1.0, y_m: 0.1}]",

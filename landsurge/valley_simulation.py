@@ -20,12 +20,22 @@ from .scene import Scene
 from .simulation import DIAGNOSTIC_COLUMNS, RunResult, Simulation, _progress_bar, divergence_status
 from .sph import layout as L
 from .sph.checks import count_fluid_in_cells, count_fluid_in_polygon
+from .wave_records import DEFINITION as WAVE_HEIGHT_DEFINITION
+from .wave_records import PEAK_AT_END_FRACTION, RUNUP_STATUS, highest_wave
 
 # a surface particle counts for the water surface when this many fluid particles lie within 2 spacings
 # (isolated splash droplets do not make a wave crest)
 SURFACE_MIN_NEIGHBOURS = 4
 # the maximum wave amplitude is taken where the still water is at least this fraction of the largest depth deep
 WAVE_MIN_DEPTH_FRACTION = 0.2
+# run-up: a fluid particle of the water body touches the bank when its centre is within this many spacings of the
+# ground line (the film-thickness threshold: one and a half particle layers)
+RUNUP_FILM_SPACINGS = 1.5
+# the run-up has reached the top of the modelled far bank when its contact line comes within this many spacings
+# of the crest's height (or water lies beyond the profile's last point)
+OVERTOP_SPACINGS = 1.0
+# the water speed's bulk: this percentile of the water's speeds at the output of the fastest particle
+SPEED_PERCENTILE = 99.0
 
 
 def connected_mask(x, z, spacing):
@@ -68,8 +78,11 @@ class ValleySimulation(Simulation):
         self.x0 = float(xs.min())
         self.nbins = max(int(math.ceil((xs.max() - xs.min()) / sp)), 1)
         self.bin_x = self.x0 + (np.arange(self.nbins) + 0.5) * sp
-        # the far bank: beyond the last lowest point of the profile
+        # the far bank: beyond the last lowest point of the profile, up to the profile's last point (its crest)
         self.far_bank_x = float(xs[np.flatnonzero(zs == zs.min())[-1]])
+        self.far_crest = None if scene.valley.absorbing_end is not None else (float(xs[-1]), float(zs[-1]))
+        self._overtopping = {"first_time_s": None, "max_particles_beyond": 0, "max_z_beyond_m": None}
+        self._fastest = {"speed_mps": 0.0, "time_s": None, "x_m": None, "z_m": None, "bulk_mps": None}
         _, gx, gz, _, _ = m.path.sample(0.05 * sp)
         order = np.argsort(gx, kind="stable")
         self._ground_x, self._ground_z = gx[order], gz[order]
@@ -141,13 +154,49 @@ class ValleySimulation(Simulation):
         return values
 
     def runup(self, x, z, connected) -> float:
-        """Height above still water of the highest fluid particle of the water body (``connected``, no isolated
-        droplets) touching the far bank (within 1.5 dx of the ground)."""
+        """Height above still water of the water's contact line on the far bank: the top (centre + half a spacing)
+        of the highest fluid particle of the water body (``connected``, no isolated droplets) within
+        RUNUP_FILM_SPACINGS of the ground, between the bank's toe and the profile's last point (water beyond it
+        has gone over the modelled bank: see track_overtopping)."""
         sp = self.particles.spacing
-        near = connected & (x > self.far_bank_x) & (z - self.ground_z(x) < 1.5 * sp)
+        near = connected & (x > self.far_bank_x) & (z - self.ground_z(x) < RUNUP_FILM_SPACINGS * sp)
+        if self.far_crest is not None:
+            near &= x <= self.far_crest[0]
         if not near.any():
             return math.nan
         return float(z[near].max() + 0.5 * sp - self.level)
+
+    def track_overtopping(self, x, z, runup_m) -> None:
+        """Whether the water has reached the top of the modelled far bank at this output: fluid beyond the
+        profile's last point, or the contact line within OVERTOP_SPACINGS of the crest's height."""
+        if self.far_crest is None:
+            return
+        x_end, z_end = self.far_crest
+        beyond = x > x_end
+        n = int(np.count_nonzero(beyond))
+        top = math.isfinite(runup_m) and runup_m >= z_end - self.level - OVERTOP_SPACINGS * self.particles.spacing
+        state = self._overtopping
+        if (n or top) and state["first_time_s"] is None:
+            state["first_time_s"] = self.solver.time_s
+        if n:
+            state["max_particles_beyond"] = max(state["max_particles_beyond"], n)
+            z_max = float(z[beyond].max())
+            state["max_z_beyond_m"] = z_max if state["max_z_beyond_m"] is None else max(state["max_z_beyond_m"], z_max)
+
+    def track_fastest_water(self) -> None:
+        """The fastest water particle of the run so far (speed, time, place) and the bulk speed beside it (the
+        SPEED_PERCENTILE percentile of the water's speeds at that output), so that a report can say whether a
+        speed far above the slide's is a thin jet or the wave itself."""
+        s = self.solver
+        f = s.kind == L.FLUID
+        if not f.any():
+            return
+        speed = np.hypot(s.fields[L.F_VX, f], s.fields[L.F_VY, f])
+        k = int(np.argmax(speed))
+        if speed[k] > self._fastest["speed_mps"]:
+            self._fastest.update(speed_mps=float(speed[k]), time_s=s.time_s, x_m=float(s.fields[L.F_X, f][k]),
+                                 z_m=float(s.fields[L.F_Y, f][k]),
+                                 bulk_mps=float(np.percentile(speed, SPEED_PERCENTILE)))
 
     def slide_row(self) -> dict:
         m = self.model
@@ -161,7 +210,7 @@ class ValleySimulation(Simulation):
         row = {"time_s": d.time_s, "s_m": s - self.scene.slide.start_s_m, "front_x_m": float(fx),
                "front_z_m": float(fz), "centre_x_m": cx, "centre_z_m": cz, "v_mps": d.speed_mps,
                "a_mps2": d.acceleration_mps2,
-               "submerged_fraction": loads.submerged_area_m2 / max(m.body.shape.area_m2, 1e-300)}
+               "submerged_fraction": loads.submerged_area_m2 / max(loads.area_m2, 1e-300)}
         for key in ("gravity_N", "buoyancy_N", "drag_N", "added_mass_N", "friction_N", "normal_N",
                     "fluid_along_N", "fluid_normal_N", "net_N"):
             row[key.replace("_N", "_N_per_m")] = rec.get(key, 0.0)
@@ -320,8 +369,11 @@ class ValleySimulation(Simulation):
         connected = connected_mask(x, z, self.particles.spacing)
         top = surface_profile(x, z, connected, self.x0, self.particles.spacing, self.nbins)
         columns["time_s"].append(s.time_s)
-        for name, value in self.sample_gauges(top, x, z, connected).items():
+        values = self.sample_gauges(top, x, z, connected)
+        for name, value in values.items():
             columns[name].append(value)
+        self.track_overtopping(x, z, values["runup_m"])
+        self.track_fastest_water()
         energy = self.energy()
         energy_series.append(energy)
         self._append_diagnostics(diagnostics, energy)
@@ -366,14 +418,8 @@ class ValleySimulation(Simulation):
             k = int(np.argmax(np.where(valid, envelope, -np.inf)))
             out.update(max_wave_amplitude_m=float(envelope[k]), time_of_max_wave_amplitude_s=float(envelope_t[k]),
                        x_of_max_wave_amplitude_m=float(self.bin_x[k]))
-        heights = {}
-        for g in self.scene.gauges:
-            eta = np.asarray(columns[f"{g.name}_m"], dtype=float)
-            eta = eta[np.isfinite(eta)]
-            heights[g.name] = float(eta.max() - eta.min()) if eta.size else None
-        found = [h for h in heights.values() if h is not None]
-        out["max_wave_height_m"] = max(found) if found else None
-        out["wave_height_by_gauge_m"] = heights
+        times = np.asarray(columns["time_s"], dtype=float)
+        out.update(self._wave_heights(times, columns))
         runup = np.asarray(columns["runup_m"], dtype=float)
         # beyond an absorbing end the far bank is not modelled, so there is no run-up to report
         ok = np.isfinite(runup) & (end is None)
@@ -383,7 +429,51 @@ class ValleySimulation(Simulation):
                        damping_zone_start_x_m=end.damping_start_x_m, absorbing_end_active=end.active)
             if end.active:
                 out.update(self.model.piston_state())
-        out["time_of_max_runup_s"] = float(np.asarray(columns["time_s"])[ok][np.argmax(runup[ok])]) if ok.any() else None
+        out["time_of_max_runup_s"] = float(times[ok][np.argmax(runup[ok])]) if ok.any() else None
+        out.update(self._runup_status(out["max_runup_m"], out["time_of_max_runup_s"]))
+        fast = self._fastest
+        out.update(max_water_speed_mps=fast["speed_mps"] if fast["time_s"] is not None else None,
+                   time_of_max_water_speed_s=fast["time_s"], x_of_max_water_speed_m=fast["x_m"],
+                   z_of_max_water_speed_m=fast["z_m"], water_speed_p99_at_max_mps=fast["bulk_mps"])
+        return out
+
+    def _wave_heights(self, times, columns) -> dict:
+        """One-wave heights at each gauge (landsurge.wave_records: a crest and the trough after it), the highest
+        of them, and each record's elevation range (maximum minus minimum, which may take two waves' extremes)."""
+        detail = {g.name: highest_wave(times, columns[f"{g.name}_m"], self.particles.spacing)
+                  for g in self.scene.gauges}
+        heights = {name: d["height_m"] for name, d in detail.items()}
+        found = {name: h for name, h in heights.items() if h is not None}
+        best = max(found, key=found.get) if found else None
+        return {"max_wave_height_m": found[best] if best else None, "max_wave_height_gauge": best,
+                "time_of_max_wave_height_crest_s": detail[best]["crest_time_s"] if best else None,
+                "wave_height_definition": WAVE_HEIGHT_DEFINITION, "wave_height_by_gauge_m": heights,
+                "highest_wave_by_gauge": detail,
+                "elevation_range_by_gauge_m": {name: d["elevation_range_m"] for name, d in detail.items()}}
+
+    def _runup_status(self, max_runup, t_max) -> dict:
+        """What max_runup_m is (RUNUP_STATUS): a peak, a lower bound cut off by the end of the modelled bank, a
+        value still rising at the end of the run, or none; with the crest and the overtopping record."""
+        state = self._overtopping
+        out = {"far_bank_crest_x_m": None, "far_bank_crest_above_level_m": None,
+               "overtopping_first_time_s": state["first_time_s"],
+               "fluid_particles_beyond_far_bank_max": state["max_particles_beyond"],
+               "max_z_beyond_far_bank_m": state["max_z_beyond_m"]}
+        if self.far_crest is None:
+            status = "not_modelled"
+        else:
+            out.update(far_bank_crest_x_m=self.far_crest[0], far_bank_crest_above_level_m=self.far_crest[1] - self.level)
+            t_run = self.solver.time_s
+            if state["first_time_s"] is not None:
+                status = "overtopped"
+            elif max_runup is None:
+                status = "no_water"
+            elif t_max is not None and t_run > 0 and t_max >= (1.0 - PEAK_AT_END_FRACTION) * t_run:
+                status = "not_peaked"
+            else:
+                status = "ok"
+        out["runup_status"] = status
+        out["runup_status_meaning"] = RUNUP_STATUS[status]
         return out
 
     def _slide_summary(self, track) -> dict:

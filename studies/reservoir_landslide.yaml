@@ -4,14 +4,19 @@
 # paper's timeline: uniform acceleration on the dry bank (20 degrees, friction angle 12 degrees) until the
 # front meets the water at t = 4 s; under water the bank steepens to 45 degrees 8 m below the level, so the
 # acceleration dips at entry and then rises, peaking near t = 10 s; the slide reaches the riverbed 50 m
-# down and decelerates on a 40 m wide bed.  The far bank rises at 22 degrees.  Particle spacing 1 m (the paper's), time step
-# from the CFL condition.  README "Landslides" compares every figure with the paper's.
+# down and decelerates on a 40 m wide bed.  The far bank rises at 22 degrees to z = 100 m, 50 m above the still
+# water: high enough for this slide's own wave.  How high is enough: above the largest run-up, with a margin;
+# before a run landsurge warns when the crest is under 2.5 times the screening's run-up estimate (here 16.9 m,
+# so 42 m), and a run whose water reaches the top of the modelled bank reports its run-up as a lower bound
+# (runup_status: overtopped).  With the bank's former crest at 72 m (22 m above the water) the wave went over it.
+# Particle spacing 1 m (the paper's), time step from the CFL condition.  README "Landslides" compares every
+# figure with the paper's.
 name: reservoir_landslide
 description: Miao et al. sec. 4 reservoir landslide (designed profile), soil slide, empirical motion
 preset: default
 gravity_mps2: 9.81
 valley:
-  profile_m: [[0.0, 72.0], [82.42, 42.0], [124.42, 0.0], [164.42, 0.0], [342.63, 72.0]]
+  profile_m: [[0.0, 72.0], [82.42, 42.0], [124.42, 0.0], [164.42, 0.0], [411.93, 100.0]]
   water_level_m: 50.0
   corner_radius_m: 40.0     # a soil slide 10 m thick follows bends of at least 4 thicknesses
 slide:

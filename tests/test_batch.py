@@ -201,6 +201,8 @@ def test_batch_results_equal_a_direct_run(tiny_batch, tmp_path):
         for key in RESULT_COLUMNS + ["n_fluid_particles", "dx_m"]:
             if direct.get(key) is None:
                 assert row[key] == ""
+            elif isinstance(direct[key], str):  # runup_status, the gauge of the largest wave
+                assert row[key] == direct[key], key
             else:
                 assert float(row[key]) == pytest.approx(direct[key], rel=1e-12), key
         assert row["result_dir"] == f"cases/{case_id}" and float(row["numba_threads"]) >= 1

@@ -162,7 +162,7 @@ def test_shipped_convergence_data_answers_a_target_consistently():
     if data is None:
         pytest.fail("landsurge/data/convergence/reservoir_landslide.json is not shipped")
     rows = sorted(data["levels"], key=lambda r: r["level"])
-    keys = [m["key"] for m in data["measures"]]
+    keys = [m["key"] for m in data["measures"] if not m.get("invalid_reason")]  # a bound has no known error
     worst = [max(abs(r[f"{k}_error"]) for k in keys) for r in rows if all(
         r.get(f"{k}_error") is not None for k in keys)]
     target = sorted(worst)[len(worst) // 2] * 1.01

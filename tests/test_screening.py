@@ -314,8 +314,8 @@ def test_reservoir_scene_screens():
     alpha, x_wl = profile_angle_at_level(profile, 50.0)
     assert alpha == pytest.approx(20.0, abs=0.01)
     assert inp["slope_angle_deg"] == pytest.approx(alpha, abs=0.01)
-    # far bank: 50 m up over (342.63 - 164.42) * 50/72 m
-    assert inp["far_bank_angle_deg"] == pytest.approx(math.degrees(math.atan(72.0 / (342.63 - 164.42))), abs=1e-6)
+    # far bank: from its toe (164.42, 0) to its crest (411.93, 100), the slope at the water line
+    assert inp["far_bank_angle_deg"] == pytest.approx(math.degrees(math.atan(100.0 / (411.93 - 164.42))), abs=1e-6)
     assert inp["distance_m"] == pytest.approx(164.42 - x_wl, abs=0.05)
     assert isinstance(r["distance_basis"], str) and "toe" in r["distance_basis"]
     # impact speed: the start centroid of the 40 x 10 m block on the straight 20 deg bank, dropped to z = 50 m

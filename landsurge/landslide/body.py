@@ -328,7 +328,10 @@ class SlideBody:
         Gravity along the path is the generalised force -M g dz_G/ds (z_G: centre of mass), so its work is
         exactly the loss of potential energy; on a straight slope it is M g sin(theta).  Buoyancy is the
         displaced water weight below the still-water level, rho_w g V_k per slice, resolved along and
-        normal to the slice's ground; the frontal height S is the submerged extent normal to the base.
+        normal to the slice's ground; the frontal height S is the submerged extent normal to the base.  The
+        area of the placed polygons is returned beside V_sub: over a bend it differs from the nominal area by
+        the mapping's O(kappa^2) error, so the submerged fraction is V_sub over it (at most 1), not over the
+        nominal area.
         """
         g = self.gravity_mps2
         rho_w = self.water_density_kgm3
@@ -340,7 +343,8 @@ class SlideBody:
         masses = self.slice_mass
         sub_areas = np.zeros(masses.size)
         frontal = 0.0
-        for k, (x, z) in enumerate(self._slice_polygons(s)):
+        polygons = self._slice_polygons(s)
+        for k, (x, z) in enumerate(polygons):
             if z.min() >= level:
                 continue
             cx, cz = (x, z) if z.max() <= level else clip_below(x, z, level)
@@ -365,6 +369,7 @@ class SlideBody:
             buoyancy_normal_N=float(np.sum(rho_w * g * sub_areas * np.cos(theta))),
             frontal_height_m=frontal,
             base_uplift_N=uplift,
+            area_m2=float(sum(abs(polygon_area(np.asarray(x), np.asarray(z))) for x, z in polygons)),
         )
 
     def area_at(self, s) -> float:

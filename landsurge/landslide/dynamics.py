@@ -43,6 +43,7 @@ class SlideLoads:
     buoyancy_normal_N: float       # sum_k rho_w g V_k cos(theta_k); reduces N
     frontal_height_m: float        # S, submerged frontal height (drag area per metre width)
     base_uplift_N: float = 0.0     # hydrostatic pore-pressure uplift on the wetted base (coupled only)
+    area_m2: float = math.nan      # area of the polygons V_sub is a part of (so V_sub / area_m2 <= 1)
 
 
 class _Eval(NamedTuple):
