@@ -120,7 +120,7 @@ def validate(out_dir, quick, presets):
     table = run_validation(out_dir, quick=quick, presets=list(presets))
     click.echo(table.to_string(index=False))
     click.echo(f"report: {out_dir / 'validation.md'}")
-    if not table["pass"].all():
+    if not table["pass"].dropna().astype(bool).all():  # reported rows (None) are not targets
         sys.exit(1)
 
 

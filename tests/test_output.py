@@ -253,6 +253,10 @@ def test_column_label():
 def test_list_datasets_matches_folder():
     names = validation_data.list_datasets()
     assert "buchner_2002_pressure_P1.csv" in names and "koshizuka_oka_1996_front.csv" in names
+    # the laboratory records of a slide's waves and of solitary-wave run-up (issue 22), their headers kept
+    assert {"zhou_teng_2010_caseB_slide.csv", "zhou_teng_2010_caseB_gauges.csv", "synolakis_1987_runup.csv",
+            "synolakis_1987_profiles.csv"} <= set(names)
+    assert "NTHMP" in validation_data.dataset_header("zhou_teng_2010_caseB_gauges")
     assert names == sorted(p.name for p in validation_data.data_dir().glob("*.csv"))
 
 
