@@ -51,11 +51,11 @@ def run(scene_file, out_dir, dx_m, t_end_s, assignments, fidelity, target_error,
         _fail("--target-measure needs --target-error")
     overrides = list(assignments)
     if dx_m is not None:
-        overrides.append(f"resolution.dx_m={dx_m!r}")
+        overrides.append((f"resolution.dx_m={dx_m!r}", f"--dx {dx_m:g}"))
     if fidelity is not None:
-        overrides.append(f"resolution.fidelity={fidelity}")
+        overrides.append((f"resolution.fidelity={fidelity}", f"--fidelity {fidelity}"))
     if t_end_s is not None:
-        overrides.append(f"time.t_end_s={t_end_s!r}")
+        overrides.append((f"time.t_end_s={t_end_s!r}", f"--t-end {t_end_s:g}"))
     try:
         scene = load_scene(scene_file, overrides)
         if target_error is not None:
@@ -231,7 +231,7 @@ def _scene_for_target(scene_file, overrides, scene, target, measure):
         raise SceneError(str(err)) from None
     depth, thickness = scene_lengths(scene)
     dx = dx_for_level(depth, thickness, choice["level"])
-    picked = load_scene(scene_file, [*overrides, f"resolution.dx_m={dx!r}"])
+    picked = load_scene(scene_file, [*overrides, (f"resolution.dx_m={dx!r}", f"--target-error {target:g} (dx = {dx:.4g} m)")])
     preset = f" (preset '{choice['preset']}')" if choice["preset"] else ""
     click.echo(f"target error {100 * target:.3g} % in {', '.join(choice['measures'])}: the convergence study of "
                f"{choice['study']} meets it at resolution level r = {choice['level']:g}{preset} with "

@@ -679,24 +679,25 @@ _FIELD_RE = re.compile(r"field ([A-Za-z0-9_.]+):")
 
 
 def name_override_origins(message: str, assignments: list[tuple[str, str]], label: str) -> str:
-    """A scene error's ``field X:`` parts say which assignment (``label``, e.g. --set) set X: '(from --set
-    X=V)' where the assignment set X or a section holding it (the last one given wins, as when applied), '(with
-    --set X.Y=V)' where the error is about a section the assignment changed."""
+    """A scene error's ``field X:`` parts say which assignment set X: ``assignments`` are (dotted key, where it
+    came from, e.g. '--set X=V' or '--dx 0.5'); '(from --set X=V)' where the assignment set X or a section
+    holding it (the last one given wins, as when applied), '(with --set X.Y=V)' where the error is about a
+    section the assignment changed."""
 
     def annotate(match):
         name = match.group(1)
         setting = [text for key, text in assignments if name == key or name.startswith(key + ".")]
         if setting:
-            return f"field {name} (from {label} {setting[-1]}):"
+            return f"field {name} (from {setting[-1]}):"
         inside = [text for key, text in assignments if key.startswith(name + ".")]
         if inside:
-            return f"field {name} (with {', '.join(f'{label} {t}' for t in inside)}):"
+            return f"field {name} (with {', '.join(inside)}):"
         return match.group(0)
 
     return _FIELD_RE.sub(annotate, message)
 
 
-def scene_from_dict(data: dict, source: str = "<scene>", overrides: Optional[list[str]] = None,
+def scene_from_dict(data: dict, source: str = "<scene>", overrides: Optional[list] = None,
                     override_source: Optional[str] = "--set") -> Scene:
     """Validate a scene mapping (preset merged, then ``overrides``) and check its geometry.
 
@@ -708,10 +709,12 @@ def scene_from_dict(data: dict, source: str = "<scene>", overrides: Optional[lis
     data = copy.deepcopy(data)
     label = override_source or "override"
     assignments = []
-    for text in overrides or []:
-        parts, value = parse_assignment(text, label)
-        apply_assignment(data, parts, value, label)
-        assignments.append((".".join(parts), text.strip()))
+    for item in overrides or []:
+        # an override is 'key=value', or ('key=value', 'the option it came from', e.g. '--dx 0.5')
+        text, origin = item if isinstance(item, tuple) else (item, None)
+        parts, value = parse_assignment(text, origin or label)
+        apply_assignment(data, parts, value, origin or label)
+        assignments.append((".".join(parts), origin or f"{label} {text.strip()}"))
         # a spacing and a fidelity replace each other: the later assignment wins
         other = {("resolution", "dx_m"): "fidelity", ("resolution", "fidelity"): "dx_m"}.get(tuple(parts))
         if other is not None and value is not None and isinstance(data.get("resolution"), dict):
@@ -765,8 +768,9 @@ def resolve_fidelity(scene: Scene, source: str) -> Scene:
     return scene.model_copy(update={"resolution": ResolutionConfig.model_construct(dx_m=float(dx), fidelity=name)})
 
 
-def load_scene(path, overrides: Optional[list[str]] = None, override_source: Optional[str] = "--set") -> Scene:
-    """The validated scene of a YAML file with ``overrides`` (``dotted.key=value``) applied; errors name the
+def load_scene(path, overrides: Optional[list] = None, override_source: Optional[str] = "--set") -> Scene:
+    """The validated scene of a YAML file with ``overrides`` (``dotted.key=value``, or (that, the option it came
+    from)) applied; errors name the
     file, the field and what is allowed (and the override that set the field: see :func:`scene_from_dict`)."""
     path = Path(path)
     if not path.is_file():

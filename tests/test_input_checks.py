@@ -306,3 +306,19 @@ def test_template_states_the_geometric_ranges_check_valley_enforces(tmp_path):
         load_scene(BASE, [f"{field}={inside!r}"])
         with pytest.raises(SceneError, match=f"field {re.escape(field)} "):
             load_scene(BASE, [f"{field}={outside!r}"])
+
+
+def test_an_error_from_a_cli_flag_names_the_flag_not_set(tmp_path):
+    """--dx, --t-end and --fidelity are applied as overrides: an error they cause names the flag the user typed."""
+    from click.testing import CliRunner
+
+    from landsurge.cli import main
+
+    res = CliRunner().invoke(main, ["run", str(STUDIES / "reservoir_landslide.yaml"), "--dx", "30",
+                                    "--out", str(tmp_path / "out")])
+    assert res.exit_code == 2 and "field resolution.dx_m (from --dx 30):" in res.output, res.output
+    assert "--set resolution.dx_m" not in res.output
+    res = CliRunner().invoke(main, ["run", str(STUDIES / "reservoir_landslide.yaml"), "--t-end", "-1",
+                                    "--out", str(tmp_path / "out")])
+    assert res.exit_code == 2 and "field time.t_end_s (from --t-end -1):" in res.output, res.output
+    assert not (tmp_path / "out").exists()
