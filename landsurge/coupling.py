@@ -224,7 +224,8 @@ class CoupledLandslide:
             self.params[L.P_DAMP_X0] = end.damping_start_x_m
             self.params[L.P_DAMP_X1] = end.x_m
             self.params[L.P_DAMP_RATE] = rate
-        self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options)
+        self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options, vx=p.vx,
+                                  vy=p.vy)
         if end is not None and end.active:
             self._set_up_piston(scene, end, p)
         self.dynamics = None

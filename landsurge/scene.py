@@ -191,6 +191,21 @@ class AbsorbingEndConfig(Strict):
         return self.x_m - self.damping_length_m
 
 
+class SolitaryWaveConfig(Strict):
+    """A solitary wave in the water at t = 0 (Synolakis 1987's initial wave): eta = H sech^2(gamma (x - x_s) / d),
+    gamma = sqrt(3 H / (4 d)), d the still-water depth under its crest, travelling along -x or +x."""
+
+    kind: Literal["solitary"] = "solitary"
+    height_m: float = Field(gt=0.0, le=1.0e4, description="wave height H above the still water")
+    crest_x_m: float = Field(description="x of the crest at t = 0 (over water of constant depth: the wave's "
+                             "extent, where eta > 1 % of H, must lie over the bed's flat part)")
+    direction: Literal["negative_x", "positive_x"] = Field("negative_x", description="the way the wave travels")
+    velocity: Literal["mass_flux", "long_wave"] = Field(
+        "mass_flux", description="the depth-averaged velocity: 'mass_flux' u = c eta / (d + eta), c = sqrt(g (d + "
+        "H)) (a wave of permanent form carries the mass c eta); 'long_wave' u = eta sqrt(g / d) (the NTHMP "
+        "benchmark's initial condition); the vertical velocity from continuity in both")
+
+
 class ValleyConfig(Strict):
     """A valley or reservoir cross-section: ground polyline from the slide's bank to the far bank."""
 
@@ -199,6 +214,8 @@ class ValleyConfig(Strict):
     corner_radius_m: float = Field(0.0, ge=0.0, le=1.0e4, description="fillet radius at the profile's kinks")
     absorbing_end: Optional[AbsorbingEndConfig] = Field(None, description="model the valley only up to x_m, "
                                                         "with a damping zone (the far bank is then not modelled)")
+    initial_wave: Optional[SolitaryWaveConfig] = Field(None, description="a wave in the water at t = 0 (the "
+                                                       "far-bank run-up of a given wave, without a slide)")
 
     @property
     def model_profile_m(self) -> list[tuple[float, float]]:
@@ -957,6 +974,13 @@ def check_valley(scene: Scene, source: str) -> None:
     if scene.time.output_interval_s > scene.time.t_end_s:
         raise SceneError(f"{source}: field time.output_interval_s: {scene.time.output_interval_s} s exceeds "
                          f"time.t_end_s = {scene.time.t_end_s} s (allowed 0 < output_interval_s <= t_end_s)")
+    wave = valley.initial_wave
+    if wave is not None:
+        from .initial_wave import placement_problem
+
+        problem = placement_problem(valley.model_profile_m, valley.water_level_m, wave.height_m, wave.crest_x_m)
+        if problem:
+            raise SceneError(f"{source}: field valley.initial_wave: {problem}")
     if slide is None:
         check_memory(scene, source, path)
         return

@@ -30,6 +30,8 @@ class ParticleSet:
     spacing: float  # nearest row spacing s of the lattice
     volume: float  # area per fluid particle
     domain: Domain
+    vx: np.ndarray | None = None  # initial velocities (None: at rest)
+    vy: np.ndarray | None = None
 
     @property
     def n_fluid(self) -> int:

@@ -203,7 +203,11 @@ def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | No
     ax, az = np.concatenate([lx, ux]), np.concatenate([lz, uz])
     dist = ground_signed_distance(path, ax, az, s)
     is_wall = (dist < 0.0) & (dist > -depth_walls)
-    water = (dist > 0.0) & (az < level)
+    wave = scene.valley.initial_wave
+    surface = np.full(ax.shape, level)
+    if wave is not None:  # the lattice sites under the wave's surface are water (the lattice stays uniform)
+        surface = level + wave_surface(scene, ax)
+    water = (dist > 0.0) & (az < surface)
     end = scene.valley.absorbing_end
     piston = np.zeros_like(is_wall)
     if end is not None and end.active:
@@ -239,7 +243,9 @@ def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | No
     x = np.concatenate([fx, wall[:, 0], sx])
     y = np.concatenate([fz, wall[:, 1], sz])
     kind = np.concatenate([np.full(n_f, FLUID), np.full(n_w + n_s, WALL)]).astype(np.int64)
-    depth = np.concatenate([level - fz, np.zeros(n_w + n_s)])
+    # hydrostatic under the local surface (the still level, or the wave's)
+    depth = np.concatenate([(level + wave_surface(scene, fx) if wave is not None else level) - fz,
+                            np.zeros(n_w + n_s)])
     if solver.walls.name == "dynamic":
         depth[n_f:] = np.maximum(level - y[n_f:], 0.0)
     rho = hydrostatic_density(depth, rho0, c0, solver.eos.gamma, g)
@@ -249,6 +255,37 @@ def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | No
     zs = np.array([p[1] for p in profile])
     top = max(zs.max(), level) + 0.5 * (zs.max() - zmin) + 4.0 * h
     domain = Domain(xs.min() - margin, zmin - margin, xs.max() + margin, top)
+    vx = vy = None
+    if wave is not None:
+        vx, vy = np.zeros(x.size), np.zeros(x.size)
+        vx[:n_f], vy[:n_f] = wave_velocity(scene, fx, fz, path)
     return (ParticleSet(x=x, y=y, kind=kind, mass=mass, rho=rho, body=bodies, spacing=s, volume=volume,
-                        domain=domain), slide_xi, slide_eta)
+                        domain=domain, vx=vx, vy=vy), slide_xi, slide_eta)
+
+
+def _wave_depth(scene) -> float:
+    """Still-water depth under the initial wave's crest."""
+    profile = scene.valley.model_profile_m
+    bed = float(np.interp(scene.valley.initial_wave.crest_x_m, [p[0] for p in profile], [p[1] for p in profile]))
+    return scene.valley.water_level_m - bed
+
+
+def wave_surface(scene, x):
+    """Elevation of the scene's initial wave above the still level at x (landsurge.initial_wave)."""
+    from .initial_wave import surface
+
+    wave = scene.valley.initial_wave
+    return surface(x, wave.height_m, _wave_depth(scene), wave.crest_x_m)
+
+
+def wave_velocity(scene, x, z, path: GroundPath):
+    """(u, w) of the initial wave's water at (x, z) (landsurge.initial_wave.velocity), over the bed under x."""
+    from .initial_wave import velocity
+
+    wave = scene.valley.initial_wave
+    profile = scene.valley.model_profile_m
+    bed = np.interp(x, [p[0] for p in profile], [p[1] for p in profile])
+    sign = -1.0 if wave.direction == "negative_x" else 1.0
+    return velocity(x, z, bed, wave.height_m, _wave_depth(scene), wave.crest_x_m, sign, wave.velocity,
+                    scene.gravity_mps2)
 
