@@ -576,8 +576,8 @@ def _warnings(case):
     t_run = _get(s, "simulated_time_s")
     for key, what in (("time_of_max_runup_s", "maximum run-up"), ("time_of_max_wave_amplitude_s",
                                                                   "maximum wave amplitude")):
-        if key == "time_of_max_runup_s" and cut:
-            continue  # the run-up is cut off by the model's end, which the first warning says
+        if key == "time_of_max_runup_s" and (cut or s.get("runup_status") not in (None, "not_peaked")):
+            continue  # cut off by the model's end (said under the key results), or its status says it peaked
         when = _get(s, key)
         if when is not None and t_run and when >= (1.0 - PEAK_AT_END_FRACTION) * t_run:
             out.append(f"The {what} occurs at t = {fmt(when, 's')}, in the last {_pct(PEAK_AT_END_FRACTION, 1)} "

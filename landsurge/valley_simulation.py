@@ -430,7 +430,7 @@ class ValleySimulation(Simulation):
             if end.active:
                 out.update(self.model.piston_state())
         out["time_of_max_runup_s"] = float(times[ok][np.argmax(runup[ok])]) if ok.any() else None
-        out.update(self._runup_status(out["max_runup_m"], out["time_of_max_runup_s"]))
+        out.update(self._runup_status(times[ok], runup[ok]))
         fast = self._fastest
         out.update(max_water_speed_mps=fast["speed_mps"] if fast["time_s"] is not None else None,
                    time_of_max_water_speed_s=fast["time_s"], x_of_max_water_speed_m=fast["x_m"],
@@ -451,9 +451,11 @@ class ValleySimulation(Simulation):
                 "highest_wave_by_gauge": detail,
                 "elevation_range_by_gauge_m": {name: d["elevation_range_m"] for name, d in detail.items()}}
 
-    def _runup_status(self, max_runup, t_max) -> dict:
+    def _runup_status(self, times, runup) -> dict:
         """What max_runup_m is (RUNUP_STATUS): a peak, a lower bound cut off by the end of the modelled bank, a
-        value still rising at the end of the run, or none; with the crest and the overtopping record."""
+        value still rising at the end of the run (its largest value in the last PEAK_AT_END_FRACTION of the run,
+        above the largest before by more than half a particle spacing, the record's resolution), or none; with
+        the crest and the overtopping record."""
         state = self._overtopping
         out = {"far_bank_crest_x_m": None, "far_bank_crest_above_level_m": None,
                "overtopping_first_time_s": state["first_time_s"],
@@ -463,12 +465,13 @@ class ValleySimulation(Simulation):
             status = "not_modelled"
         else:
             out.update(far_bank_crest_x_m=self.far_crest[0], far_bank_crest_above_level_m=self.far_crest[1] - self.level)
-            t_run = self.solver.time_s
+            late = times >= (1.0 - PEAK_AT_END_FRACTION) * self.solver.time_s
             if state["first_time_s"] is not None:
                 status = "overtopped"
-            elif max_runup is None:
+            elif runup.size == 0:
                 status = "no_water"
-            elif t_max is not None and t_run > 0 and t_max >= (1.0 - PEAK_AT_END_FRACTION) * t_run:
+            elif late.any() and (not (~late).any() or
+                                 runup[late].max() > runup[~late].max() + 0.5 * self.particles.spacing):
                 status = "not_peaked"
             else:
                 status = "ok"

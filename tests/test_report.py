@@ -191,7 +191,7 @@ def test_warnings_on_the_title_page(valley_run, tmp_path):
                    first_time_fluid_inside_slide_s=1.25, fluid_particles_below_ground=2, max_density_error=0.034,
                    max_density_error_time_s=0.76, max_density_error_x_m=1.25, max_density_error_y_m=0.4,
                    max_density_error_kind="compression", density_error_p99_max=0.012,
-                   time_of_max_runup_s=0.99 * summary["simulated_time_s"])
+                   time_of_max_runup_s=0.99 * summary["simulated_time_s"], runup_status="not_peaked")
     (folder / "summary.json").write_text(json.dumps(summary))
     scene = json.loads((folder / "scene.json").read_text())
     scene["description"] = "slide volume $400 m^2$ per metre, costs $5 and $6"   # dollars are not mathtext
@@ -250,7 +250,8 @@ def test_summary_page_text_stays_above_the_footer(valley_run, tmp_path):
                           (dict(status="diverged at step 12", fluid_particles_inside_slide=3,
                                 fluid_particles_below_ground=2, max_density_error=0.034, density_error_p99_max=0.012,
                                 dt_capped_steps=5, fluid_particles_removed=4,
-                                time_of_max_runup_s=0.99 * summary["simulated_time_s"]), True)):
+                                time_of_max_runup_s=0.99 * summary["simulated_time_s"],
+                                runup_status="not_peaked"), True)):
         (folder / "summary.json").write_text(json.dumps({**summary, **extra}))
         draw = _title_page(_Case(folder))
         assert (draw.warnings_page is not None) == spills
