@@ -7,7 +7,14 @@ The gauge records after the reflection from x = 6 m has come back (t > 1.5 s) mu
 channel's by clearly less with the damping zone than with the bare wall.  Measured at dx = 0.1 m: late RMS
 differences 0.0151 / 0.0128 m (gauges at 2.5 / 3.0 m) with damping, 0.0270 / 0.0264 m with the bare wall,
 and 0.0077 / 0.0031 m between the long channel and one cut at 11 m (the floor: runs with different particle
-sets diverge in the splash)."""
+sets diverge in the splash).
+
+The SPH runs at the measured settings (dx = 0.1 m channels, the wave packets, the still water for 10 s, the
+wavemaker at kd = 0.8 and 1.6) are marked ``validation`` (run with ``pytest -m validation``; unchanged: same
+settings, assertions and tolerances).  Each has a CI variant, cheaper by construction (a coarser spacing, a shorter
+channel, fewer periods, a lower sound speed or no time stepping at all), asserting what would fail if the feature
+were broken, with a tolerance from what was measured at the variant's own settings (stated in its docstring).  The
+pure-function tests run in CI as they are."""
 from __future__ import annotations
 
 import json
@@ -22,12 +29,12 @@ from landsurge.scene import SceneError, scene_from_dict
 from landsurge.validate import study_path
 
 
-def _scene(end=None, **valley):
+def _scene(end=None, dx=0.1, t_end=3.5, **valley):
     d = yaml.safe_load(study_path("wedge_slide").read_text())
     d["valley"]["profile_m"] = [[0.0, 1.6], [1.6, 0.0], [12.0, 0.0], [14.0, 1.4]]
     d["valley"].update(valley)
-    d["resolution"] = {"dx_m": 0.1}
-    d["time"] = {"t_end_s": 3.5, "output_interval_s": 0.01}
+    d["resolution"] = {"dx_m": dx}
+    d["time"] = {"t_end_s": t_end, "output_interval_s": 0.01}
     d["gauges"] = [{"name": "G1", "x_m": 2.5}, {"name": "G2", "x_m": 3.0}]
     d["output"] = {"snapshot_times_s": [], "animation_frames": 0, "progress": False}
     if end is not None:
@@ -35,14 +42,15 @@ def _scene(end=None, **valley):
     return scene_from_dict(d, "channel")
 
 
-def _channel_cases(root, **valley):
-    """The long channel, and the channel cut at 6 m with a damping zone, a bare wall and the piston."""
-    cases = {"long": None, "absorbing": {"x_m": 6.0, "damping_length_m": 2.5},
-             "wall": {"x_m": 6.0, "damping_length_m": 2.5, "damping_rate_per_s": 1e-6},
-             "piston": {"x_m": 6.0, "damping_length_m": 2.5, "active": True}}
+def _channel_cases(root, dx=0.1, t_end=3.5, cases=("long", "absorbing", "wall", "piston"), **valley):
+    """The long channel, and the channel cut at 6 m with a damping zone, a bare wall and the piston (those of
+    them named in ``cases``), at spacing dx for t_end seconds."""
+    ends = {"long": None, "absorbing": {"x_m": 6.0, "damping_length_m": 2.5},
+            "wall": {"x_m": 6.0, "damping_length_m": 2.5, "damping_rate_per_s": 1e-6},
+            "piston": {"x_m": 6.0, "damping_length_m": 2.5, "active": True}}
     out = {}
-    for name, end in cases.items():
-        result = run_scene(_scene(end, **valley), root / name, progress=False, plots=False)
+    for name in cases:
+        result = run_scene(_scene(ends[name], dx, t_end, **valley), root / name, progress=False, plots=False)
         out[name] = (result.summary, pd.read_csv(root / name / "timeseries.csv"))
     return out
 
@@ -50,6 +58,16 @@ def _channel_cases(root, **valley):
 @pytest.fixture(scope="module")
 def channel_runs(tmp_path_factory):
     return _channel_cases(tmp_path_factory.mktemp("absorb"))
+
+
+# The channels' CI spacing: 2.4 particles across the wedge (the scene allows down to 2), 2/3 of the time steps and
+# 0.3 of the particle-steps of dx = 0.1 m (four runs of 2,700 steps, 527 and 3 x 210 water particles).
+COARSE_DX = 0.15
+
+
+@pytest.fixture(scope="module")
+def channel_runs_coarse(tmp_path_factory):
+    return _channel_cases(tmp_path_factory.mktemp("absorb_coarse"), dx=COARSE_DX)
 
 
 def _late_rms(a, b, t, after=1.5):
@@ -65,12 +83,24 @@ def _late_errors(runs, gauge, cases=("piston", "absorbing", "wall")):
     return [_late_rms(runs[c][1][gauge].to_numpy(), ref[gauge].to_numpy(), t) for c in cases]
 
 
+@pytest.mark.validation
 def test_damping_zone_absorbs_the_reflection(channel_runs):
     for gauge in ("G1_m", "G2_m"):
         damped, wall = _late_errors(channel_runs, gauge, ("absorbing", "wall"))
         assert damped < 0.7 * wall, (gauge, damped, wall)
 
 
+def test_damping_zone_absorbs_the_reflection_coarse(channel_runs_coarse):
+    """CI variant of test_damping_zone_absorbs_the_reflection: the same channels at dx = 0.15 m.  Measured late
+    RMS differences from the long channel (gauges at 2.5 / 3.0 m): damping zone 0.0163 / 0.0155 m, bare wall
+    0.0230 / 0.0285 m, i.e. 0.71 / 0.54 of the wall's; asserted below 0.85 of it (a zone that damped nothing would
+    be the bare wall, whose damping rate alone differs: a ratio of 1)."""
+    for gauge in ("G1_m", "G2_m"):
+        damped, wall = _late_errors(channel_runs_coarse, gauge, ("absorbing", "wall"))
+        assert damped < 0.85 * wall, (gauge, damped, wall)
+
+
+@pytest.mark.validation
 def test_absorbing_piston_takes_out_the_reflection(channel_runs):
     """The end wall moving with the velocity that cancels the reflection of the water's elevation against it
     (active absorption, the linear-wave gain), with no damping zone: measured late RMS differences from the long
@@ -90,6 +120,24 @@ def test_absorbing_piston_takes_out_the_reflection(channel_runs):
     assert channel_runs["absorbing"][0]["absorbing_end_active"] is False
 
 
+def test_absorbing_piston_takes_out_the_reflection_coarse(channel_runs_coarse):
+    """CI variant of test_absorbing_piston_takes_out_the_reflection: the same channels at dx = 0.15 m.  Measured
+    late RMS differences from the long channel: piston 0.0071 / 0.0083 m, damping zone 0.0163 / 0.0155 m, bare
+    wall 0.0230 / 0.0285 m: the piston leaves 0.31 / 0.29 of the wall's and 0.43 / 0.54 of the damping zone's;
+    asserted below 0.45 and 0.7 of them.  The piston went out 0.084 m and came back to 0.046 m inside its start
+    (asserted: 0.05-0.3 m out, back within 0.08 m of 6 m)."""
+    for gauge in ("G1_m", "G2_m"):
+        piston, damped, wall = _late_errors(channel_runs_coarse, gauge)
+        assert piston < 0.45 * wall and piston < 0.7 * damped, (gauge, piston, damped, wall)
+    s = channel_runs_coarse["piston"][0]
+    assert s["status"] == "ok" and s["absorbing_end_active"] is True and s["piston_held_steps"] == 0
+    assert s["fluid_particles_inside_slide"] == 0 and s["fluid_particles_below_ground"] == 0
+    assert s["fluid_particles_removed"] == 0 and s["max_runup_m"] is None
+    assert 0.05 < s["piston_travel_out_m"] < 0.3 and s["piston_travel_in_m"] <= 0.0
+    assert abs(s["piston_final_x_m"] - 6.0) < 0.08
+    assert channel_runs_coarse["absorbing"][0]["absorbing_end_active"] is False
+
+
 DEEP_PROFILE = [[0.0, 1.6], [2.6, -1.0], [12.0, -1.0], [14.0, 1.4]]  # the same channel with 2 m of water
 
 
@@ -98,6 +146,13 @@ def deep_channel_runs(tmp_path_factory):
     return _channel_cases(tmp_path_factory.mktemp("absorb_deep"), profile_m=DEEP_PROFILE)
 
 
+@pytest.fixture(scope="module")
+def deep_channel_runs_coarse(tmp_path_factory):
+    return _channel_cases(tmp_path_factory.mktemp("absorb_deep_coarse"), dx=COARSE_DX,
+                          cases=("long", "wall", "piston"), profile_m=DEEP_PROFILE)
+
+
+@pytest.mark.validation
 def test_absorbing_piston_takes_out_shorter_waves(deep_channel_runs):
     """The same wedge in 2 m of water: its waves are short for the depth (the long channel's record at
     x = 5.5 m, in front of the cut, has its spectral energy at a mean kh of 1.6, a third of it beyond kh = 2,
@@ -119,29 +174,63 @@ def test_absorbing_piston_takes_out_shorter_waves(deep_channel_runs):
     assert deep_channel_runs["piston"][0]["piston_held_steps"] == 0
 
 
-def test_absorbing_piston_leaves_still_water_still(tmp_path):
-    """Still water against the piston for 10 s: it follows the water's settling by 0.025 m in (measured) and
-    the water stays still (max speed at the end 0.0038 m/s, the gauge within 4.3 mm)."""
+def test_absorbing_piston_takes_out_shorter_waves_coarse(deep_channel_runs_coarse):
+    """CI variant of test_absorbing_piston_takes_out_shorter_waves: the same 2 m deep channels at dx = 0.15 m,
+    without the damping zone's run (three runs of 3,800 steps).  Measured late RMS differences from the long
+    channel: piston 0.0103 / 0.0108 m, bare wall 0.0320 / 0.0303 m: the piston leaves 0.32 / 0.36 of the wall's;
+    asserted below 0.5 of it (the damping zone, run once to measure: 0.0213 / 0.0183 m)."""
+    for gauge in ("G1_m", "G2_m"):
+        piston, wall = _late_errors(deep_channel_runs_coarse, gauge, ("piston", "wall"))
+        assert piston < 0.5 * wall, (gauge, piston, wall)
+    for s, _ in deep_channel_runs_coarse.values():
+        assert s["status"] == "ok" and s["fluid_particles_removed"] == 0
+        assert s["fluid_particles_inside_slide"] == 0 and s["fluid_particles_below_ground"] == 0
+    assert deep_channel_runs_coarse["piston"][0]["piston_held_steps"] == 0
+
+
+def _still_water(root, dx=0.1, t_end=10.0):
+    """Still water (no slide) against the piston at 6 m; returns the scene, the summary and the gauge's record."""
     d = yaml.safe_load(study_path("wedge_slide").read_text())
     d.pop("slide")
     d["valley"]["profile_m"] = [[0.0, 1.6], [1.6, 0.0], [12.0, 0.0], [14.0, 1.4]]
     d["valley"]["absorbing_end"] = {"x_m": 6.0, "damping_length_m": 2.5, "active": True}
-    d["resolution"] = {"dx_m": 0.1}
-    d["time"] = {"t_end_s": 10.0, "output_interval_s": 0.1}
+    d["resolution"] = {"dx_m": dx}
+    d["time"] = {"t_end_s": t_end, "output_interval_s": 0.1}
     d["gauges"] = [{"name": "G1", "x_m": 2.5}]
     d["output"] = {"snapshot_times_s": [], "animation_frames": 0, "progress": False}
     scene = scene_from_dict(d, "still")
-    s = run_scene(scene, tmp_path / "still", progress=False, plots=False).summary
+    s = run_scene(scene, root / "still", progress=False, plots=False).summary
+    return scene, s, pd.read_csv(root / "still" / "timeseries.csv")["G1_m"].to_numpy()
+
+
+@pytest.mark.validation
+def test_absorbing_piston_leaves_still_water_still(tmp_path):
+    """Still water against the piston for 10 s: it follows the water's settling by 0.025 m in (measured) and
+    the water stays still (max speed at the end 0.0038 m/s, the gauge within 4.3 mm)."""
+    scene, s, eta = _still_water(tmp_path)
     assert s["status"] == "ok" and s["piston_held_steps"] == 0
     assert s["final_max_speed_mps"] < 0.01 * np.sqrt(9.81 * scene.water_depth_m)
     assert -0.05 < s["piston_travel_in_m"] <= 0.0 and 0.0 <= s["piston_travel_out_m"] < 0.01
-    eta = pd.read_csv(tmp_path / "still" / "timeseries.csv")["G1_m"].to_numpy()
     assert np.nanmax(np.abs(eta)) < 0.01
 
 
-def test_cut_valley_is_cheaper_and_says_the_far_bank_is_not_modelled(channel_runs):
-    long_s = channel_runs["long"][0]
-    cut_s = channel_runs["absorbing"][0]
+def test_absorbing_piston_leaves_still_water_still_coarse(tmp_path):
+    """CI variant of test_absorbing_piston_leaves_still_water_still: the same 10 s at dx = 0.15 m (7,400 steps of
+    222 water particles).  Measured: the piston follows the settling 0.034 m in (0.0002 m out, never held), max speed
+    at the end 0.0041 m/s, the gauge within 7.0 mm; asserted within the validation run's bounds, which these meet
+    with a margin of 1.4 or more: under 0.05 m in, 0.01 m out, 0.031 m/s (1 % of sqrt(g d)), 10 mm.  A piston
+    reading its level wrong by half a spacing would drift at sqrt(g / d) x 0.075 m = 0.23 m/s, past the 0.05 m
+    bound within a second."""
+    scene, s, eta = _still_water(tmp_path, dx=COARSE_DX)
+    assert s["status"] == "ok" and s["piston_held_steps"] == 0
+    assert s["final_max_speed_mps"] < 0.01 * np.sqrt(9.81 * scene.water_depth_m)
+    assert -0.05 < s["piston_travel_in_m"] <= 0.0 and 0.0 <= s["piston_travel_out_m"] < 0.01
+    assert np.nanmax(np.abs(eta)) < 0.01
+
+
+def _check_cut_valley(runs):
+    long_s = runs["long"][0]
+    cut_s = runs["absorbing"][0]
     for s in (long_s, cut_s):
         assert s["status"] == "ok"
         assert s["fluid_particles_inside_slide"] == 0 and s["fluid_particles_below_ground"] == 0
@@ -154,13 +243,24 @@ def test_cut_valley_is_cheaper_and_says_the_far_bank_is_not_modelled(channel_run
     assert cut_s["x_of_max_wave_amplitude_m"] < 3.5
 
 
+@pytest.mark.validation
+def test_cut_valley_is_cheaper_and_says_the_far_bank_is_not_modelled(channel_runs):
+    _check_cut_valley(channel_runs)
+
+
+def test_cut_valley_is_cheaper_and_says_the_far_bank_is_not_modelled_coarse(channel_runs_coarse):
+    """CI variant: the same checks on the dx = 0.15 m channels (measured: 209 water particles cut against 527 long,
+    the largest amplitude at 1.275 m, the long channel's run-up 0.014 m)."""
+    _check_cut_valley(channel_runs_coarse)
+
+
 def test_absorbing_end_refusals():
     with pytest.raises(SceneError, match=r"gauges.1.x_m: 3 m lies in or beyond the damping zone"):
         _scene({"x_m": 5.0, "damping_length_m": 2.5})
     with pytest.raises(SceneError, match=r"damping_length_m: 0.5 m is under 10 particle spacings"):
         _scene({"x_m": 6.0, "damping_length_m": 0.5})
-    with pytest.raises(SceneError, match=r"field valley.absorbing_end.piston_gain: Input should be 'linear_wave' or "
-                                         r"'long_wave' \(got 'fast'\)"):
+    with pytest.raises(SceneError, match=r"field valley.absorbing_end.piston_gain: must be one of: linear_wave, long_wave "
+                                         r"\(got 'fast'\)"):
         _scene({"x_m": 6.0, "damping_length_m": 2.5, "active": True, "piston_gain": "fast"})
     with pytest.raises(SceneError, match=r"the damping zone \[11, 15\] m must lie inside the profile"):
         _scene({"x_m": 15.0, "damping_length_m": 4.0})
@@ -241,7 +341,7 @@ def test_piston_wave_frequency_from_the_extrema():
     assert np.allclose(_omega_record(t, eta, band=0.005)[t > 4.0], np.pi, rtol=0.03)
 
 
-def _flat_channel(name, x_end, dx, absorbing_end, depth=1.0):
+def _flat_channel(name, x_end, dx, absorbing_end, depth=1.0, solver=None):
     """A coupled model of a flat channel ``depth`` deep without a slide, cut at x_end with ``absorbing_end``
     (its flat bed continues 6 m beyond, then a bank): the packet's and the wavemaker's tank."""
     from landsurge.coupling import CoupledLandslide
@@ -250,7 +350,7 @@ def _flat_channel(name, x_end, dx, absorbing_end, depth=1.0):
     d.pop("slide")
     d["valley"] = {"profile_m": [[0.0, 1.6], [0.0, 0.0], [x_end + 6.0, 0.0], [x_end + 8.0, 1.4]],
                    "water_level_m": depth, "corner_radius_m": 0.3, "absorbing_end": {"x_m": x_end, **absorbing_end}}
-    d["solver"] = {}
+    d["solver"] = solver or {}
     d["resolution"] = {"dx_m": dx}
     d["output"] = {"snapshot_times_s": [], "animation_frames": 0, "progress": False}
     return CoupledLandslide(scene_from_dict(d, name))
@@ -324,6 +424,7 @@ def packet_reflections():
     return out
 
 
+@pytest.mark.validation
 def test_piston_reflects_less_with_the_linear_wave_gain(packet_reflections):
     """Oracle: linear theory.  A packet at kd = 1.6 (period 1.65 s, 39 spacings per wavelength): the bare wall
     returns it whole, a piston at the long-wave velocity is 1.20 times too fast for it (a reflection coefficient
@@ -340,6 +441,7 @@ def test_piston_reflects_less_with_the_linear_wave_gain(packet_reflections):
     assert r["linear_wave"] < 0.95 * r["long_wave"], r
 
 
+@pytest.mark.validation
 def test_piston_reflects_less_with_its_near_field_taken_out(packet_reflections):
     """Oracle: linear wavemaker theory.  The piston's uniform motion makes, besides its progressive wave,
     evanescent modes that raise the water at its face by E(kd) times its displacement (engine.piston_near_field:
@@ -353,6 +455,66 @@ def test_piston_reflects_less_with_its_near_field_taken_out(packet_reflections):
     it out as well reflected more (measured, not adopted)."""
     r = packet_reflections
     assert r["linear_wave"] < 0.93 * r["linear_wave_as_read"], r
+
+
+def _driven_piston(piston_gain, near_field=True, kd=1.6, amplitude=0.04, stroke=0.02, offset=0.4, periods=4):
+    """A flat channel 1 m deep cut at 6.5 m with the piston (dx = 0.2 m: nothing is time-stepped, only built),
+    whose absorber, engine.piston_velocity as each time step calls it, is driven directly every 0.002 s: all the
+    water raised by eta = a sin(omega t) (omega for kd), the piston's face put at S sin(omega t - pi/2 + offset)
+    from its start (its motion lags the displacement's, as the near field's part of eta offsets it:
+    test_piston_mean_face_follows_the_oscillation_centre).  Returns the records t, eta, face displacement and the
+    velocity the absorber gave the piston, and sqrt(g / d), F's factor omega / F(kd) / sqrt(g / d)
+    (engine.piston_transfer_factor) and the near field E(kd) (engine.piston_near_field) at omega."""
+    import math
+
+    from landsurge.sph import layout as L
+    from landsurge.sph.engine import piston_near_field, piston_transfer_factor, piston_velocity
+
+    depth, g = 1.0, 9.81
+    omega = math.sqrt(g * kd / depth * math.tanh(kd))
+    end = {"damping_length_m": 2.5, "active": True, "piston_gain": piston_gain, "piston_near_field": near_field}
+    model = _flat_channel("driven", 6.5, 0.2, end, depth)
+    sv = model.solver
+    f, kind, body = sv.fields, sv.kind, sv.body
+    fluid = kind == L.FLUID
+    piston = (kind == L.WALL) & (body == L.PISTON_BODY)
+    y0, x0 = f[L.F_Y, fluid].copy(), f[L.F_X, piston].copy()
+    rows = []
+    for t in np.arange(0.002, periods * 2.0 * math.pi / omega, 0.002):
+        eta = amplitude * math.sin(omega * t)
+        shift = stroke * math.sin(omega * t - 0.5 * math.pi + offset)
+        f[L.F_Y, fluid] = y0 + eta
+        f[L.F_X, piston] = x0 + shift
+        piston_velocity(f, kind, body, f.shape[1], model.params, sv.scalars, t)
+        rows.append((t, eta, shift, f[L.F_VX, piston].mean()))
+    omega_nd = omega * math.sqrt(depth / g)
+    return np.array(rows).T, math.sqrt(g / depth), piston_transfer_factor(omega_nd), piston_near_field(omega_nd)
+
+
+def test_piston_applies_the_linear_wave_gain_and_takes_out_its_near_field():
+    """CI variant of the two packet tests above (validation: 15 s of SPH each, four runs): what they measure the
+    effect of, checked in the absorber itself with no time stepping.  A coarser packet does not test it: at dx =
+    0.15 m (still 24,400 steps a run) eta at the piston never departs from its first value by more than the
+    extremum band (a tenth of a spacing), so the piston keeps the long-wave gain throughout, and the long-wave,
+    linear-wave and eta-as-read reflections agree to all digits (0.206 of the bare wall's; at dx = 0.2 m 0.335).
+    Oracle: G eta for the long-wave gain, G F eta for the linear-wave gain (G = sqrt(g / d), F the transfer factor
+    at the driving frequency, kd = 1.6: 0.831), G F (eta + E S sin(...)) with the near field taken out (E = 0.247;
+    mean face - face = -S sin(...)), from two periods on (the frequency and the mean face from eta's extrema).
+    Measured: each within 3e-5 G a of its own oracle (long-wave 4e-15, linear-wave 3e-6, near field out 2e-5: the
+    frequency from the extrema of a record sampled every 0.002 s) and 0.10-0.17 G a from the others'; asserted
+    within 0.01 G a of its own and over 0.05 G a from the others'."""
+    import math
+
+    period = 2.0 * math.pi / math.sqrt(9.81 * 1.6 * math.tanh(1.6))
+    for gain, near_field in (("long_wave", True), ("linear_wave", False), ("linear_wave", True)):
+        (t, eta, shift, u), g_long, factor, near = _driven_piston(gain, near_field)
+        late = t > 2.0 * period
+        expected = {"long": g_long * eta, "linear": g_long * factor * eta,
+                    "near field out": g_long * factor * (eta + near * shift)}
+        own = "long" if gain == "long_wave" else "near field out" if near_field else "linear"
+        off = {k: float(np.max(np.abs(u[late] - e[late]))) / (g_long * 0.04) for k, e in expected.items()}
+        assert off[own] < 0.01, (gain, near_field, off)
+        assert all(v > 0.05 for k, v in off.items() if k != own), (gain, near_field, off)
 
 
 def _near_field_reference(kd, modes=400):
@@ -424,7 +586,7 @@ def test_piston_mean_face_follows_the_oscillation_centre():
     assert abs(means[first] - centre[first]) == pytest.approx(stroke * np.sin(offset), rel=0.1)
 
 
-def _piston_wavemaker(kd, dx=0.1, stroke_amplitude=0.02, periods=6):
+def _piston_wavemaker(kd, dx=0.1, stroke_amplitude=0.02, periods=6, x_end=None, solver=None):
     """The valley's end piston driven at a prescribed sinusoidal stroke X = A sin(omega t) into still water 1 m
     deep (the absorbing gain off, the piston particles' velocity set each 0.002 s, ramped over the first
     period).  Returns, per unit A, the parts of eta at the face (read as the absorber reads it) in phase with the
@@ -438,8 +600,9 @@ def _piston_wavemaker(kd, dx=0.1, stroke_amplitude=0.02, periods=6):
     depth, g = 1.0, 9.81
     omega = math.sqrt(g * kd / depth * math.tanh(kd))
     period, wavelength = 2.0 * math.pi / omega, 2.0 * math.pi * depth / kd
-    x_end = 12.0 + 3.0 * wavelength  # the wave's reflection from the far end does not come back in the run
-    model = _flat_channel("wavemaker", x_end, dx, {"damping_length_m": 2.5, "active": True}, depth)
+    if x_end is None:
+        x_end = 12.0 + 3.0 * wavelength  # the wave's reflection from the far end does not come back in the run
+    model = _flat_channel("wavemaker", x_end, dx, {"damping_length_m": 2.5, "active": True}, depth, solver)
     sv, params, spacing = model.solver, model.params, model.particles.spacing
     params[L.P_PISTON_GAIN] = 0.0  # no absorption: the piston moves as it is told
     x_gauge = x_end - wavelength
@@ -466,6 +629,7 @@ def _piston_wavemaker(kd, dx=0.1, stroke_amplitude=0.02, periods=6):
     return with_velocity, with_displacement, math.hypot(gs, gc)
 
 
+@pytest.mark.validation
 @pytest.mark.parametrize("kd", [0.8, 1.6])
 def test_piston_wavemaker_makes_the_linear_theory_wave(kd):
     """Oracle: linear wavemaker theory (Biesel & Suquet 1951; Dean & Dalrymple 1991, sec. 6.2).  A piston of
@@ -487,4 +651,24 @@ def test_piston_wavemaker_makes_the_linear_theory_wave(kd):
     with_velocity, with_displacement, _ = _piston_wavemaker(kd)
     height_per_stroke = 4.0 * math.sinh(kd) ** 2 / (math.sinh(2.0 * kd) + 2.0 * kd)
     assert with_velocity == pytest.approx(height_per_stroke, rel=0.03)
+    assert with_displacement > 0.0
+
+
+def test_piston_wavemaker_makes_the_linear_theory_wave_short():
+    """CI variant of test_piston_wavemaker_makes_the_linear_theory_wave: kd = 1.6 only, dx = 0.1 m, 4 periods
+    (fitted over periods 2-4) in a channel cut at 10.5 m instead of 23.8 m, and the sound speed of the paper's rule,
+    c0 = sqrt(200 g H) = 44 m/s, instead of the preset's sqrt(1000 g H) = 99 m/s (2.2 times fewer steps; the
+    piston moves at 0.1 m/s): 7,300 steps of 1,050 water particles against about 24,600 of 2,400.  The fastest part
+    of the ramped start, the long waves at sqrt(g d) = 3.1 m/s, comes back from the far wall to the face after
+    6.7 s, after the run's 6.6 s (cut at 7 m, with the preset's c0, it came back within the fit, which read
+    1.558).  Measured: the part of eta at the face in phase with the piston's velocity 1.484 (F = 1.461, +1.6 %),
+    with its displacement 0.560; asserted within 5 % of F (a wall that did not push the water would give 0) and the
+    displacement part positive."""
+    import math
+
+    kd = 1.6
+    with_velocity, with_displacement, _ = _piston_wavemaker(kd, periods=4, x_end=10.5,
+                                                            solver={"eos": {"sound_speed_coefficient": 200.0}})
+    height_per_stroke = 4.0 * math.sinh(kd) ** 2 / (math.sinh(2.0 * kd) + 2.0 * kd)
+    assert with_velocity == pytest.approx(height_per_stroke, rel=0.05)
     assert with_displacement > 0.0

@@ -14,26 +14,10 @@ from landsurge.batch import prepare_cases
 from landsurge.cli import main
 from landsurge.scene import SceneError, load_scene
 from landsurge.table import TableError, arithmetic_formula_value, read_case_table, write_template
+from test_batch import write_xlsx  # a workbook as openpyxl writes it: formulas without a stored value
 
 BASE = STUDIES / "reservoir_landslide.yaml"
 WEDGE = STUDIES / "wedge_slide.yaml"
-
-
-def write_xlsx(path, header, rows, settings=None):
-    """A workbook as openpyxl writes it: formulas are stored without a computed value."""
-    book = openpyxl.Workbook()
-    sheet = book.active
-    sheet.title = "cases"
-    sheet.append(header)
-    for row in rows:
-        sheet.append(row)
-    if settings is not None:
-        extra = book.create_sheet("settings")
-        extra.append(["key", "value"])
-        for key, value in settings.items():
-            extra.append([key, value])
-    book.save(path)
-    return path
 
 
 def store_formula_result(path, cell, value):

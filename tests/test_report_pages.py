@@ -185,7 +185,7 @@ def test_a_few_long_warnings_stay_on_the_summary_page(valley_run, tmp_path):  # 
     summary = json.loads((folder / "summary.json").read_text())
     summary.update(max_density_error=0.050, max_density_error_time_s=12.7, max_density_error_x_m=110.0,
                    max_density_error_y_m=18.1, max_density_error_kind="tension", density_error_p99_max=0.014,
-                   time_of_max_runup_s=summary["simulated_time_s"],
+                   time_of_max_runup_s=summary["simulated_time_s"], runup_status="not_peaked",
                    time_of_max_wave_amplitude_s=0.5 * summary["simulated_time_s"])
     (folder / "summary.json").write_text(json.dumps(summary))
     case = _Case(folder)
