@@ -110,14 +110,20 @@ def test_absorbing_piston_takes_out_the_reflection(channel_runs):
     for gauge in ("G1_m", "G2_m"):
         piston, damped, wall = _late_errors(channel_runs, gauge)
         assert piston < 0.35 * wall and piston < 0.5 * damped, (gauge, piston, damped, wall)
-    s = channel_runs["piston"][0]
+    # the wave pushed the piston out (measured 0.113 m) and it came back once the wave had passed (6.006 m)
+    _check_piston_run(channel_runs, back_within_m=0.05)
+
+
+def _check_piston_run(runs, back_within_m):
+    """The piston run finished clean, without a slide leak, a removed particle or a run-up (no far bank), went
+    out 0.05-0.3 m and came back to within ``back_within_m`` of its start at x = 6 m."""
+    s = runs["piston"][0]
     assert s["status"] == "ok" and s["absorbing_end_active"] is True and s["piston_held_steps"] == 0
     assert s["fluid_particles_inside_slide"] == 0 and s["fluid_particles_below_ground"] == 0
     assert s["fluid_particles_removed"] == 0 and s["max_runup_m"] is None
-    # the wave pushed the piston out (measured 0.113 m) and it came back once the wave had passed (6.006 m)
     assert 0.05 < s["piston_travel_out_m"] < 0.3 and s["piston_travel_in_m"] <= 0.0
-    assert abs(s["piston_final_x_m"] - 6.0) < 0.05
-    assert channel_runs["absorbing"][0]["absorbing_end_active"] is False
+    assert abs(s["piston_final_x_m"] - 6.0) < back_within_m
+    assert runs["absorbing"][0]["absorbing_end_active"] is False
 
 
 def test_absorbing_piston_takes_out_the_reflection_coarse(channel_runs_coarse):
@@ -129,13 +135,7 @@ def test_absorbing_piston_takes_out_the_reflection_coarse(channel_runs_coarse):
     for gauge in ("G1_m", "G2_m"):
         piston, damped, wall = _late_errors(channel_runs_coarse, gauge)
         assert piston < 0.45 * wall and piston < 0.7 * damped, (gauge, piston, damped, wall)
-    s = channel_runs_coarse["piston"][0]
-    assert s["status"] == "ok" and s["absorbing_end_active"] is True and s["piston_held_steps"] == 0
-    assert s["fluid_particles_inside_slide"] == 0 and s["fluid_particles_below_ground"] == 0
-    assert s["fluid_particles_removed"] == 0 and s["max_runup_m"] is None
-    assert 0.05 < s["piston_travel_out_m"] < 0.3 and s["piston_travel_in_m"] <= 0.0
-    assert abs(s["piston_final_x_m"] - 6.0) < 0.08
-    assert channel_runs_coarse["absorbing"][0]["absorbing_end_active"] is False
+    _check_piston_run(channel_runs_coarse, back_within_m=0.08)
 
 
 DEEP_PROFILE = [[0.0, 1.6], [2.6, -1.0], [12.0, -1.0], [14.0, 1.4]]  # the same channel with 2 m of water
