@@ -615,15 +615,6 @@ WARNING_SIZES = (10.0, 9.0, 8.0, 7.0)
 WARNINGS_BOTTOM = 0.06  # the footer's rule is at 0.045
 
 
-def _warnings_size(warnings, top):
-    """The largest of WARNING_SIZES at which ``warnings`` (bullets, width 0.88) fit between ``top`` and
-    WARNINGS_BOTTOM (the height :func:`_paragraphs` takes), or None."""
-    for size in WARNING_SIZES:
-        if top - _paragraphs_height(warnings, width=0.88, fontsize=size) >= WARNINGS_BOTTOM:
-            return size
-    return None
-
-
 def _warnings_page(warnings):
     def draw(fig):
         _paragraphs(fig, 0.06, 0.87, warnings, fontsize=10.0, width=0.88, color="#b00020", bullet="• ")
