@@ -6,7 +6,8 @@ from pathlib import Path
 
 import click
 
-from .scene import SceneError, load_scene
+# heavy modules (pydantic, numpy, numba, matplotlib, dask) are imported by the command that needs them, so that
+# `landsurge --help` answers at once
 
 
 def _fail(message: str) -> None:
@@ -43,6 +44,8 @@ def main():
 def run(scene_file, out_dir, dx_m, t_end_s, assignments, fidelity, target_error, target_measure, progress, live,
         live_every_s):
     """Run SCENE_FILE and write summary.json, timeseries.csv/.xlsx, probe PNGs and VTK snapshots."""
+    from landsurge.scenes.schema import SceneError, load_scene
+
     given = [name for name, v in (("--dx", dx_m), ("--fidelity", fidelity), ("--target-error", target_error))
              if v is not None]
     if len(given) > 1:
@@ -62,11 +65,11 @@ def run(scene_file, out_dir, dx_m, t_end_s, assignments, fidelity, target_error,
             scene = _scene_for_target(scene_file, overrides, scene, target_error, target_measure)
     except SceneError as err:
         _fail(str(err))
-    from .runner import default_out_dir, run_scene
+    from landsurge.workflows.runner import default_out_dir, run_scene
 
     view = None
     if live:
-        from .live import LiveView
+        from landsurge.runs.live import LiveView
 
         view = LiveView(out_dir if out_dir is not None else default_out_dir(scene), every_s=live_every_s)
         click.echo("live view: " + ("a matplotlib window" if view.window else f"{view.out_png} (rewritten every "
@@ -96,7 +99,7 @@ def run(scene_file, out_dir, dx_m, t_end_s, assignments, fidelity, target_error,
         click.echo(f"  note: the requested time step solver.integrator.dt_fixed_s = "
                    f"{scene.solver.integrator.dt_fixed_s:g} s exceeded the stable limit in {s['dt_capped_steps']} of "
                    f"{s['n_steps']} steps; those steps used the stable step (largest taken {s['dt_max_s']:.3g} s)")
-    from .fidelity import accuracy_lines
+    from landsurge.scenes.fidelity import accuracy_lines
 
     for line in accuracy_lines(scene, s):
         click.echo(f"  {line}")
@@ -115,7 +118,7 @@ def run(scene_file, out_dir, dx_m, t_end_s, assignments, fidelity, target_error,
               help="solver preset(s) to validate (repeatable)")
 def validate(out_dir, quick, presets):
     """Run the validation studies and write one report (table + overlay plots)."""
-    from .validate import run_validation
+    from landsurge.workflows.validate import run_validation
 
     table = run_validation(out_dir, quick=quick, presets=list(presets))
     click.echo(table.to_string(index=False))
@@ -143,8 +146,10 @@ def validate(out_dir, quick, presets):
               "fidelity preset (comma-separated, e.g. draft,standard)")
 def bench(sizes, steps, threads, assignments, out_file, render, render_n, scaling, terms, solution):
     """Dam-break throughput at several particle counts (compile time reported separately)."""
+    from landsurge.scenes.schema import SceneError
+
     if terms or solution:
-        from .bench import term_costs, time_to_solution
+        from landsurge.workflows.bench import term_costs, time_to_solution
 
         if terms:
             table = term_costs(steps=min(steps, 100))
@@ -155,19 +160,19 @@ def bench(sizes, steps, threads, assignments, out_file, render, render_n, scalin
             table.to_csv(out_file, index=False)
         return
     if render:
-        from .surface import bench_render
+        from landsurge.workflows.bench import bench_render
 
         r = bench_render(n=render_n)
         click.echo(f"{r['n_particles']} water + {r['n_wall_particles']} wall particles: surface extraction "
                    f"{r['extract_s']:.3f} s, snapshot figure {r['render_s']:.3f} s, total {r['total_s']:.3f} s "
                    f"({r['n_lines']} surface line(s); best of 3)")
         return
-    from .bench import run_benchmark
+    from landsurge.workflows.bench import run_benchmark
 
     try:
         size_list = [int(s) for s in sizes.split(",") if s]
         if scaling:
-            from .bench import thread_scaling
+            from landsurge.workflows.bench import thread_scaling
 
             table = thread_scaling(size_list, steps=steps, overrides=list(assignments))
         else:
@@ -193,7 +198,7 @@ def _screening_lines(summary, out_dir) -> list:
     validity ranges, with the inputs outside them (from screening.json)."""
     import json
 
-    from .screening import validity_verdict
+    from landsurge.screening.equations import validity_verdict
 
     values = [template.format(f"{summary[key]:.3g}") for key, template in SCREENING_VALUES
               if isinstance(summary.get(key), (int, float)) and not isinstance(summary.get(key), bool)]
@@ -223,7 +228,8 @@ def _runup_note(summary) -> str:
 
 def _scene_for_target(scene_file, overrides, scene, target, measure):
     """The scene at the coarsest resolution level the convergence data says meets ``target``."""
-    from .fidelity import FidelityError, dx_for_level, level_for_target, scene_kind, scene_lengths
+    from landsurge.scenes.fidelity import FidelityError, dx_for_level, level_for_target, scene_kind, scene_lengths
+    from landsurge.scenes.schema import SceneError, load_scene
 
     try:
         choice = level_for_target(scene_kind(scene), target, measure)
@@ -239,21 +245,199 @@ def _scene_for_target(scene_file, overrides, scene, target, measure):
     return picked
 
 
-def _register_commands() -> None:
-    """The study commands live in their own modules (each a click command object)."""
-    from .batch import batch_command, template_command
-    from .convergence import convergence_command
-    from .report import report_command
-    from .screening import screening_command
-
-    main.add_command(screening_command)
-    main.add_command(batch_command)
-    main.add_command(template_command)
-    main.add_command(report_command)
-    main.add_command(convergence_command)
+# study commands: batches of cases, case tables, convergence, reports, screening
 
 
-_register_commands()
+@main.command("batch")
+@click.argument("table", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="batch folder (default reports/<table stem>/)")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="cases run at once (default: the number of cores; with --scheduler: the cluster's threads)")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="run on a running Dask cluster, e.g. tcp://10.0.0.5:8786 (needs a shared file system)")
+@click.option("--progress/--no-progress", default=True, help="show the batch bar and the per-case solver bars")
+@click.option("--plots/--no-plots", default=True,
+              help="write each case's PNG figures and report.pdf, and the batch report.pdf")
+@click.option("--force", is_flag=True, help="rerun every case, even the unchanged ones")
+def batch_command(table, out_dir, workers, scheduler, progress, plots, force):
+    """Run every row of TABLE (.xlsx or .csv) as a case; summary.csv/.xlsx in the batch folder.
+
+    The table has a case_id column, a base scene (a base_scene column, or a 'settings' sheet with a
+    'base_scene | path' row; relative to the table's folder) and one column per scene field to vary,
+    named by its dotted path (slide.friction_angle_deg, valley.water_level_m, ...) or an alias
+    (dx_m, t_end_s, water.level_m).  Empty cells keep the base scene's value.  Unchanged cases that
+    ended ok are skipped on a rerun.  Exit code 0: all ok; 1: a case failed; 2: table error.
+    """
+    import signal
+
+    from landsurge.workflows.batch import run_batch
+    from landsurge.workflows.table import TableError
+
+    previous = None
+    if hasattr(signal, "SIGTERM"):
+        def _terminate(signum, frame):
+            raise KeyboardInterrupt
+
+        try:
+            previous = signal.signal(signal.SIGTERM, _terminate)
+        except ValueError:  # not the main thread
+            previous = None
+    try:
+        result = run_batch(table, out_dir, workers=workers, scheduler=scheduler, progress=progress, plots=plots,
+                           force=force, echo=click.echo)
+    except TableError as err:
+        _fail(str(err))
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    if result.interrupted:
+        sys.exit(130)
+    sys.exit(result.exit_code)
+
+
+@main.command("template")
+@click.argument("scene_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("table_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--force", is_flag=True, help="overwrite TABLE_FILE if it exists")
+def template_command(scene_file, table_file, force):
+    """Write a case table (TABLE_FILE, .xlsx) for SCENE_FILE: sheet 'cases' with one example row of the
+    scene's values, 'columns' documenting every settable column, 'settings' with the base scene."""
+    from landsurge.scenes.schema import SceneError
+    from landsurge.workflows.table import ALIASES, write_template
+
+    if table_file.exists() and not force:
+        _fail(f"{table_file} exists (use --force to overwrite it)")
+    if table_file.suffix.lower() not in (".xlsx", ".csv"):
+        _fail(f"{table_file}: the table must be .xlsx (or .csv)")
+    try:
+        write_template(scene_file, table_file)
+    except SceneError as err:
+        _fail(str(err))
+    click.echo(f"template: {table_file} (sheets cases, columns, settings; base scene {scene_file}); "
+               f"aliases: {', '.join(f'{k} = {v}' for k, v in ALIASES.items())}")
+
+
+@main.command("convergence")
+@click.argument("scene_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--levels", default=4, show_default=True, type=click.IntRange(2, 8), help="number of spacings")
+@click.option("--dx-coarse", "dx_coarse", type=float, default=None,
+              help="spacing of the coarsest level in metres (default: the scene's dx is the finest level)")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="result folder (default reports/convergence/<scene name>/)")
+@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", help="override a scene field")
+@click.option("--force", is_flag=True, help="rerun levels that already have a finished run")
+@click.option("--plots/--no-plots", default=True, help="plots and report.pdf of each level's run")
+@click.option("--progress/--no-progress", default=True)
+def convergence_command(scene_file, levels, dx_coarse, out_dir, assignments, force, plots, progress):
+    """Run SCENE_FILE at LEVELS successively halved spacings; write convergence.csv/.xlsx/.json/.md/.png."""
+    from landsurge.scenes.schema import SceneError
+    from landsurge.workflows.convergence import markdown, run_convergence
+
+    try:
+        result = run_convergence(scene_file, out_dir, levels=levels, dx_coarse=dx_coarse, overrides=assignments,
+                                 force=force, plots=plots, progress=progress, echo=click.echo)
+    except SceneError as err:
+        click.echo(f"error: {err}", err=True)
+        sys.exit(2)
+    out = Path(out_dir) if out_dir is not None else Path("reports") / "convergence" / result["scene"]
+    click.echo(markdown(result))
+    click.echo(f"written: {out / 'convergence.csv'}, convergence.xlsx, convergence.json, convergence.md, convergence.png")
+    if any(lv.get("status") != "ok" for lv in result["levels"]):
+        sys.exit(1)
+
+
+@main.command("report")
+@click.argument("result_dir", type=click.Path(file_okay=False, path_type=Path))
+@click.option("--no-animation", is_flag=True, help="skip the particle animation (case folders)")
+def report_command(result_dir, no_animation):
+    """Rebuild the PDF report of a case folder (summary.json + scene.json) or of a batch folder (batch.json)
+    from its result files, without rerunning anything."""
+    from landsurge.reports.report import build_batch_report, build_case_report
+
+    result_dir = Path(result_dir)
+    if (result_dir / "batch.json").is_file():
+        if not (result_dir / "summary.csv").is_file():
+            click.echo(f"error: {result_dir} is a batch folder without summary.csv (no case has finished yet)",
+                       err=True)
+            sys.exit(2)
+        pdf = build_batch_report(result_dir)
+    elif (result_dir / "summary.json").is_file() and (result_dir / "scene.json").is_file():
+        pdf = build_case_report(result_dir, animation=not no_animation)
+    else:
+        click.echo(f"error: {result_dir} is neither a case result folder (summary.json and scene.json) nor a "
+                   "batch folder (batch.json and summary.csv)", err=True)
+        sys.exit(2)
+    click.echo(f"report: {pdf}")
+
+
+def _option(field, help_text):
+    return click.option("--" + field.replace("_", "-"), field, type=float, default=None, help=help_text)
+
+
+@main.command("screen")
+@click.argument("scene_file", required=False, type=click.Path(dir_okay=False))
+@_option("slide_speed_mps", "slide impact speed Vs (m/s)")
+@_option("slide_volume_m3", "slide volume V (m^3)")
+@_option("slide_thickness_m", "slide thickness s (m)")
+@_option("slide_width_m", "slide width b (m)")
+@_option("slide_density_kgm3", "slide bulk density (kg/m^3)")
+@_option("slope_angle_deg", "slide impact (slope) angle alpha (deg, 0-90)")
+@_option("water_depth_m", "still water depth h (m)")
+@_option("distance_m", "distance x (2D) / radial distance r (3D) from the impact (m)")
+@_option("angle_deg", "3D wave propagation angle gamma (deg, 0 = slide direction)")
+@_option("far_bank_angle_deg", "far-bank (run-up) slope angle beta (deg, 0-90)")
+@click.option("--3d/--no-3d", "three_d", default=None,
+              help="print the manual's 3D relations (a slide into a wide basin); default: off for a scene file "
+              "(a 2D cross-section), on for a slide given by flags")
+@click.option("--json", "as_json", is_flag=True, help="print the full result as JSON")
+def screening_command(scene_file, as_json, three_d, **values):
+    """Empirical impulse-wave screening (Heller et al. 2009; Evers et al. 2019) of SCENE_FILE or of the given
+    slide; flags override the values derived from the scene."""
+    import dataclasses
+    import json
+    import math
+
+    from landsurge.scenes.schema import SceneError, load_scene
+    from landsurge.screening.equations import (CLI_FIELDS, REQUIRED_WITHOUT_SCENE, ScreeningInputError, ScreeningInputs,
+                                               _finite, flag, format_table, scene_inputs, screen)
+
+    info = {}
+    given = {k: v for k, v in values.items() if v is not None}
+    if scene_file is not None:
+        try:
+            scene = load_scene(scene_file)
+            base, info = scene_inputs(scene)
+        except SceneError as err:
+            click.echo(f"error: {err}", err=True)
+            raise SystemExit(2)
+        if not math.isfinite(base.slide_speed_mps):
+            raise click.UsageError("the scene gives no finite impact speed")
+        try:
+            inputs = dataclasses.replace(base, **given)
+        except TypeError as err:  # pragma: no cover
+            raise click.UsageError(str(err))
+        if given:
+            info["overridden"] = sorted(flag(k) for k in given)
+    else:
+        missing = [flag(k) for k in REQUIRED_WITHOUT_SCENE if k not in given]
+        if missing:
+            raise click.UsageError("without a scene file these flags are required: " + ", ".join(missing))
+        inputs = ScreeningInputs(**{k: v for k, v in given.items()})
+    try:
+        result = screen(inputs)
+    except ScreeningInputError as err:
+        name = flag(err.field) if err.field in CLI_FIELDS else err.field
+        raise click.UsageError(f"{name}: {err.detail}")
+    result.update(_finite(info))
+    if info:
+        result["impact_speed_mps"] = result["inputs"]["slide_speed_mps"]
+        if "distance_m" in given:
+            result["distance_basis"] = "given (--distance-m overrides the scene's)"
+    if as_json:
+        click.echo(json.dumps(result, indent=2))
+    else:
+        click.echo(format_table(result, three_d=(scene_file is None) if three_d is None else three_d))
 
 
 if __name__ == "__main__":  # pragma: no cover

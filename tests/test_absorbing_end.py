@@ -24,9 +24,9 @@ import pandas as pd
 import pytest
 import yaml
 
-from landsurge.runner import run_scene
-from landsurge.scene import SceneError, scene_from_dict
-from landsurge.validate import study_path
+from landsurge.workflows.runner import run_scene
+from landsurge.scenes.schema import SceneError, scene_from_dict
+from landsurge.workflows.validate import study_path
 
 
 def _scene(end=None, dx=0.1, t_end=3.5, **valley):
@@ -344,7 +344,7 @@ def test_piston_wave_frequency_from_the_extrema():
 def _flat_channel(name, x_end, dx, absorbing_end, depth=1.0, solver=None):
     """A coupled model of a flat channel ``depth`` deep without a slide, cut at x_end with ``absorbing_end``
     (its flat bed continues 6 m beyond, then a bank): the packet's and the wavemaker's tank."""
-    from landsurge.coupling import CoupledLandslide
+    from landsurge.runs.coupling import CoupledLandslide
 
     d = yaml.safe_load(study_path("wedge_slide").read_text())
     d.pop("slide")
@@ -366,7 +366,7 @@ def _packet_reflection(piston_gain, kd=1.6, dx=0.1, amplitude=0.04, near_field=T
     from landsurge.sph import layout as L
     from landsurge.sph.diagnostics import surface_elevation
     from landsurge.sph.engine import S_LIST_VALID
-    from landsurge.tank import hydrostatic_density
+    from landsurge.scenes.tank import hydrostatic_density
 
     depth, g = 1.0, 9.81
     k = kd / depth
@@ -451,8 +451,8 @@ def test_piston_reflects_less_with_its_near_field_taken_out(packet_reflections):
     0.05 m 0.00122 and 0.00103 m; kd = 0.8, dx = 0.1 m 0.084 and 0.074.  Less than the 0.17 that theory puts on
     it: a piston driven at a prescribed stroke in still water (kd = 1.6) shows the near field's part of eta 2.6
     (dx = 0.1 m) and 1.7 (dx = 0.05 m) times the theory's, in phase with the displacement, while the progressive
-    part matches F within 1 %; the excess falls with the spacing (a wall effect on the top particle), and taking
-    it out as well reflected more (measured, not adopted)."""
+    part matches F within 1 %; the excess falls with the spacing (a wall effect on the top particle); why it is not
+    corrected: docs/decisions.md, The absorbing piston."""
     r = packet_reflections
     assert r["linear_wave"] < 0.93 * r["linear_wave_as_read"], r
 
@@ -645,7 +645,7 @@ def test_piston_wavemaker_makes_the_linear_theory_wave(kd):
     spacing, not asserted here.
     The displacement part at the face is larger than the theory's E, 0.131 against 0.026 (kd 0.8) and 0.623
     against 0.247 (kd 1.6; 0.413 at dx = 0.05 m): the excess falls with the spacing (the top particle at a
-    moving wall), and taking it out in the absorber reflects more (README, "Model only what a scene needs")."""
+    moving wall), and taking it out in the absorber reflects more (docs/decisions.md, The absorbing piston)."""
     import math
 
     with_velocity, with_displacement, _ = _piston_wavemaker(kd)

@@ -13,11 +13,12 @@ import yaml
 from click.testing import CliRunner
 
 from conftest import STUDIES
-from landsurge.batch import (RESULT_COLUMNS, SCREEN_COLUMNS, batch_command, prepare_cases, run_batch, run_case,
-                             summary_columns, template_command)
-from landsurge.runner import run_scene
-from landsurge.scene import Scene, load_scene
-from landsurge.table import TableError, read_case_table
+from landsurge.cli import batch_command, template_command
+from landsurge.workflows.batch import (RESULT_COLUMNS, SCREEN_COLUMNS, prepare_cases, run_batch, run_case,
+                                       summary_columns)
+from landsurge.workflows.runner import run_scene
+from landsurge.scenes.schema import Scene, load_scene
+from landsurge.workflows.table import TableError, read_case_table
 
 BASE = STUDIES / "reservoir_landslide.yaml"
 TINY = {"dx_m": "4.0", "t_end_s": "1.0", "output.snapshot_times_s": "[]"}
@@ -206,8 +207,8 @@ def test_batch_results_equal_a_direct_run(tiny_batch, tmp_path):
             else:
                 assert float(row[key]) == pytest.approx(direct[key], rel=1e-12), key
         assert row["result_dir"] == f"cases/{case_id}" and float(row["numba_threads"]) >= 1
-    # screening columns: filled for every valid row once landsurge.screening exists; ratios = screening / SPH
-    from landsurge.batch import _screening_function
+    # screening columns: filled for every valid row once landsurge.screening.equations exists; ratios = screening / SPH
+    from landsurge.workflows.batch import _screening_function
 
     if _screening_function() is not None:
         for case_id, scene in expected_scene.items():
@@ -394,7 +395,7 @@ def test_longest_cases_start_first():
     """The cost estimate behind the batch's longest-first order: its particle count matches what the runs
     built (the shipped study at dx = 1 m: 4,340, 6,365 and 7,825 water particles at levels 40, 50, 56 m)
     within 5 %, and the cost orders the cases by particles x steps."""
-    from landsurge.batch import estimated_cost, estimated_particles
+    from landsurge.workflows.batch import estimated_cost, estimated_particles
 
     built = {40.0: 4340, 50.0: 6365, 56.0: 7825}
     scenes = {level: load_scene(STUDIES / "reservoir_landslide.yaml", [f"valley.water_level_m={level}",
@@ -412,8 +413,8 @@ def test_longest_cases_start_first():
 def test_workers_are_limited_by_the_memory_of_the_largest_cases():
     """Any cases may run at once, so the k largest estimated peaks must fit together in the usable share of
     the available memory; one worker always runs."""
-    from landsurge import limits
-    from landsurge.batch import memory_limited_workers
+    from landsurge.scenes import limits
+    from landsurge.workflows.batch import memory_limited_workers
 
     scenes = [load_scene(BASE, [*TINY_OVERRIDES, f"resolution.dx_m={dx}"]) for dx in (4.0, 2.0, 1.0)]
     peaks = sorted((limits.estimate(s)["bytes"] for s in scenes), reverse=True)
@@ -428,7 +429,7 @@ def test_workers_are_limited_by_the_memory_of_the_largest_cases():
 
 
 def test_batch_runs_fewer_workers_when_the_cases_do_not_fit_together(tmp_path, monkeypatch):
-    from landsurge import limits
+    from landsurge.scenes import limits
 
     table = write_csv(tmp_path / "t.csv", ["case_id", "base_scene", *TINY],
                       [["m1", str(BASE), *TINY.values()], ["m2", str(BASE), *TINY.values()]])

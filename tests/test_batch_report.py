@@ -14,12 +14,12 @@ from matplotlib.figure import Figure
 from pypdf import PdfReader
 
 from conftest import STUDIES
-from landsurge import report
-from landsurge.batch import CASE_INPUTS_FILE, prepare_cases, run_batch, summary_columns, write_summary
+from landsurge.reports import report
+from landsurge.workflows.batch import CASE_INPUTS_FILE, prepare_cases, run_batch, summary_columns, write_summary
 from landsurge.output.files import write_summary_json
-from landsurge.report import (RESULTS, build_batch_report, build_case_report, cases_varying_only,
-                              most_common_values)
-from landsurge.table import read_case_table
+from landsurge.reports.report import (RESULTS, build_batch_report, build_case_report, cases_varying_only,
+                                      most_common_values)
+from landsurge.workflows.table import read_case_table
 
 BASE = STUDIES / "reservoir_landslide.yaml"
 DENSITY, FRICTION, LENGTH, THICKNESS = ("slide.density_kgm3", "slide.friction_angle_deg", "slide.length_m",

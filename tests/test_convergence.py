@@ -9,11 +9,11 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from landsurge import fidelity
+from landsurge.scenes import fidelity
 from landsurge.cli import main
-from landsurge.convergence import ConvergenceMeasure, analyse, observed_orders, richardson, run_convergence
-from landsurge.scene import SceneError, load_scene
-from landsurge.validate import study_path
+from landsurge.workflows.convergence import ConvergenceMeasure, analyse, observed_orders, richardson, run_convergence
+from landsurge.scenes.schema import SceneError, load_scene
+from landsurge.workflows.validate import study_path
 
 
 # ----------------------------------------------------------------------------- analysis oracles
@@ -69,7 +69,7 @@ def test_bound_against_the_finest_level_covers_a_first_order_error(monkeypatch):
     """For f = 12 - 2 dx (first order) compared with the finest level (Richardson switched off, as for a
     series whose order is not trusted), the bound of each level is at least its true error and within 30 % of
     it: the finest level's last change estimates its own first-order error."""
-    import landsurge.convergence as conv
+    import landsurge.workflows.convergence as conv
 
     dxs = [1.0, 0.5, 0.25, 0.125]
     levels = [{"status": "ok", "f": 12.0 - 2.0 * dx} for dx in dxs]
@@ -178,7 +178,7 @@ def test_cli_run_rejects_two_resolution_requests():
 
 
 def test_screening_fidelity_runs_no_sph_and_keeps_sph_keys_absent(tmp_path):
-    from landsurge.runner import run_scene
+    from landsurge.workflows.runner import run_scene
 
     scene = load_scene(study_path("reservoir_landslide"), ["resolution.fidelity=screening"])
     result = run_scene(scene, tmp_path / "s", progress=False, plots=False)
@@ -192,7 +192,7 @@ def test_screening_fidelity_runs_no_sph_and_keeps_sph_keys_absent(tmp_path):
 def test_expected_errors_say_when_the_solver_differs_from_the_studys():
     """The shipped errors were measured with the reference study's solver: a run whose solver differs says
     which settings differ and that the errors are not its own; the shipped studies' runs say nothing."""
-    from landsurge.fidelity import accuracy_lines, solver_differences
+    from landsurge.scenes.fidelity import accuracy_lines, solver_differences
 
     for name in ("dam_break_zhou", "dam_break_martin_moyce", "still_tank", "reservoir_landslide", "wedge_slide"):
         assert solver_differences(load_scene(study_path(name))) == [], name

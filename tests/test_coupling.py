@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from conftest import STUDIES
-from landsurge.scene import load_scene
-from landsurge.simulation import Simulation
+from landsurge.scenes.schema import load_scene
+from landsurge.runs.simulation import Simulation
 from landsurge.sph import layout as L
 
 

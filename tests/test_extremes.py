@@ -5,21 +5,21 @@ Every finished run is held to the same checks (:func:`check_clean`):
 
 * no NaN or Inf: the summary status is "ok" (the solver stops with a message on the first non-finite value);
 * no water in a wall or the slide: ``fluid_particles_inside_slide`` and ``fluid_particles_below_ground`` are 0
-  (counted every step, README "Landslides");
+  (counted every step, docs/landslides.md);
 * every particle accounted for: fluid particles at the end + removed = at the start, and none removed where
   nothing can leave (every scene here keeps its water inside the domain);
 * ``max_density_error`` (the largest abs(rho/rho0 - 1) of any fluid particle at any step) <= 0.03, the bound
-  the default preset is held to in the validation (README "Validation"), here for every default-preset run;
+  the default preset is held to in the validation (docs/validation.md), here for every default-preset run;
 * energy: without a slide, ``energy_rise`` = max E(t)/E(0) - 1 <= 0.01 (the validation's bound); with a slide,
   which does work W(t) on the water (``work_on_water_J_per_m`` in slide.csv, sum of -Q_along ds over the steps),
   the water's energy must not grow by more than that work: max_t [E(t) - E(0) - W(t)] <= 0.01 E(0) + 0.1 max W.
   The 1 % is the still-water bound; the 10 % of W is the tolerance of the work itself, computed from the SPH
   force on the slide's dummy particles, whose pressures are extrapolated from the water rather than integrated,
-  so the fluid-wall exchange is not exactly conservative.  It is a coarse-resolution error (measured 2026-12-13 on
-  the thin-slide basin, 1 m of water: 17 % of W at dx = 0.1 m with the slide 2 dx thick, the case below, which
+  so the fluid-wall exchange is not exactly conservative.  It is a coarse-resolution error (on the thin-slide
+  basin, 1 m of water: 17 % of W at dx = 0.1 m with the slide 2 dx thick, the case below, which
   passes on the 0.01 E(0) term; 0.6 % at dx = 0.05 m; none at 0.033 m; a 0.4 m slide 4.8 % at 0.1 m, none at 0.05 m).
 
-Run with ``LANDSURGE_EXTREMES_RECORD=path.json`` to write every case's figures (README "Stability at the
+Run with ``LANDSURGE_EXTREMES_RECORD=path.json`` to write every case's figures (docs/accuracy.md, "Stability at the
 extremes" quotes them).
 """
 import json
@@ -36,15 +36,16 @@ import pytest
 import yaml
 
 from conftest import STUDIES
-from landsurge import limits
-from landsurge.coupling import SLIDE_SPEED_MACH_FACTOR, make_body, make_path, valley_sound_speed
+from landsurge.scenes import limits
+from landsurge.runs.coupling import SLIDE_SPEED_MACH_FACTOR, valley_sound_speed
+from landsurge.scenes.slide import make_body, make_path
 from landsurge.landslide.path import GroundPath
-from landsurge.runner import run_scene
-from landsurge.scene import SceneError, load_scene, scene_from_dict
+from landsurge.workflows.runner import run_scene
+from landsurge.scenes.schema import SceneError, load_scene, scene_from_dict
 
 G = 9.81
-DENSITY_BOUND = 0.03  # README "Validation": the default preset keeps abs(rho/rho0 - 1) <= 3 %
-ENERGY_BOUND = 0.01  # README "Validation": energy rise <= 1 % without a slide
+DENSITY_BOUND = 0.03  # docs/validation.md: the default preset keeps abs(rho/rho0 - 1) <= 3 %
+ENERGY_BOUND = 0.01  # docs/validation.md: energy rise <= 1 % without a slide
 WORK_TOLERANCE = 0.10  # with a slide: the SPH work on the water is exact to about 10 % (module docstring)
 QUIET = {"animation_frames": 0, "progress": False}
 RECORDS = {}
@@ -371,7 +372,7 @@ def still_drift(out):
                    "the bottom pressure goes from 1.0047 to 1.0113 rho g H; the rate falls as dx^2 (0.0126 mm/s at "
                    "H/dx = 20, order 2.0); the default antuono diffusion does not drift")
 def test_still_tank_60_s_has_no_drift_with_fourtakas_diffusion(case):
-    """The same 60 s and measure with the Fourtakas et al. (2019) diffusion, the default before 2026-12-13.
+    """The same 60 s and measure with the Fourtakas et al. (2019) diffusion, the former default (docs/decisions.md).
 
     Why it fails (measured at H/dx = 10 over 30 s): in the settled state the surface layer holds a density
     excess (rho - rho_H = 4e-5 rho0 against 2e-5 one layer down and < 5e-6 below: the truncated kernel of
@@ -457,8 +458,8 @@ def test_finest_accepted_spacing_is_computed(monkeypatch):
 
 def test_particle_estimate_matches_the_built_particles():
     """The estimate counts within 5 % of what the particle builders make (fluid, walls and slide together)."""
-    from landsurge.tank import build_tank_particles
-    from landsurge.valley import build_valley_particles
+    from landsurge.scenes.tank import build_tank_particles
+    from landsurge.scenes.valley import build_valley_particles
 
     for name, dx in (("reservoir_landslide.yaml", 2.0), ("wedge_slide.yaml", 0.05), ("still_tank.yaml", 0.025),
                      ("dam_break_zhou.yaml", 0.02)):
@@ -475,7 +476,7 @@ def test_particle_estimate_matches_the_built_particles():
 
 def test_memory_estimate_bounds_a_real_run(tmp_path):
     """A 130,000-particle tank run in a fresh process: its peak RSS stays below the estimate."""
-    code = ("import resource, sys; from landsurge.scene import load_scene; from landsurge.simulation import Simulation; "
+    code = ("import resource, sys; from landsurge.scenes.schema import load_scene; from landsurge.runs.simulation import Simulation; "
             f"s = load_scene({str(STUDIES / 'still_tank.yaml')!r}, ['resolution.dx_m=0.004', 'time.t_end_s=2e-5', "
             "'time.output_interval_s=1e-5', 'output.snapshot_interval_s=null', 'output.progress=false']); "
             f"Simulation(s).run({str(tmp_path)!r}, progress=False); "
@@ -493,9 +494,9 @@ def test_the_finest_spacing_that_fits_runs_within_its_memory(tmp_path, monkeypat
     """The still tank at the finest spacing that the memory check lets through with ``available_gb`` available
     (millions of particles), run for a few steps in a fresh process: it finishes, and its peak RSS is below the
     estimate that admitted it and above 60 % of it (so "the finest that fits" is not far from the truth).
-    Measured 2026-12-14: dx = 0.717 mm, 3,918,579 particles, peak 4.27 GB against the estimate's 4.79 GB (89 %),
+    Reached: dx = 0.717 mm, 3,918,579 particles, peak 4.27 GB against the estimate's 4.79 GB (89 %),
     22 s in all. The run at this machine's own limit (17.6 million particles, 18.05 GB, 92 % of its estimate) is
-    recorded in the README (Stability at the extremes)."""
+    recorded in docs/accuracy.md (The finest spacing that fits)."""
     monkeypatch.setattr(limits, "available_memory_bytes", lambda: available_gb * 1e9)
     with pytest.raises(SceneError) as err:
         load_scene(STUDIES / "still_tank.yaml", ["resolution.dx_m=0.0001"])
@@ -503,7 +504,7 @@ def test_the_finest_spacing_that_fits_runs_within_its_memory(tmp_path, monkeypat
     scene = load_scene(STUDIES / "still_tank.yaml", [f"resolution.dx_m={allowed}"])
     est = limits.estimate(scene)
     assert est["bytes"] <= limits.USABLE_FRACTION * available_gb * 1e9
-    code = ("import json, resource; from landsurge.scene import load_scene; from landsurge.simulation import Simulation; "
+    code = ("import json, resource; from landsurge.scenes.schema import load_scene; from landsurge.runs.simulation import Simulation; "
             f"s = load_scene({str(STUDIES / 'still_tank.yaml')!r}, ['resolution.dx_m={allowed}', 'time.t_end_s=1e-5', "
             "'time.output_interval_s=5e-6', 'output.snapshot_interval_s=null', 'output.progress=false']); "
             f"r = Simulation(s).run({str(tmp_path)!r}, progress=False); "

@@ -1,7 +1,7 @@
 """A solitary wave in the water at t = 0 (valley.initial_wave): its surface, velocity and pressure as the theory
 gives them (Synolakis 1987's initial wave), the checks of where it may stand, and that it travels.
 
-Oracles: the sech^2 surface and the velocity formulas of landsurge.initial_wave evaluated independently here;
+Oracles: the sech^2 surface and the velocity formulas of landsurge.scenes.initial_wave evaluated independently here;
 mass conservation (a wave of permanent form carries the mass flux c eta); the solitary wave's celerity
 c = sqrt(g (d + H))."""
 import math
@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from landsurge.coupling import CoupledLandslide
-from landsurge.scene import SceneError, scene_from_dict
+from landsurge.runs.coupling import CoupledLandslide
+from landsurge.scenes.schema import SceneError, scene_from_dict
 from landsurge.sph import layout as L
 
 G = 9.81

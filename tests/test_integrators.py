@@ -5,7 +5,7 @@ import numba
 import numpy as np
 import pytest
 
-from landsurge.scene import SolverConfig
+from landsurge.scenes.schema import SolverConfig
 from landsurge.sph import layout as L
 from landsurge.sph.integrators import INTEGRATORS, corrector_stage, predictor_stage, save_start_of_step
 from landsurge.sph.scheme import Domain, build_scheme

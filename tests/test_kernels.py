@@ -6,10 +6,8 @@ import pytest
 from scipy.integrate import quad
 
 import naive
-from landsurge.sph.kernels import (
-    KERNELS, SUPPORT_RADIUS_OVER_H, kernel_gradient_factor, kernel_shape, kernel_shape_derivative,
-    kernel_value,
-)
+from landsurge.sph.kernels import (KERNELS, SUPPORT_RADIUS_OVER_H, kernel_gradient_factor, kernel_shape,
+                                   kernel_shape_derivative, kernel_value)
 
 NAMES = sorted(KERNELS)
 H_VALUES = (0.013, 1.7)

@@ -10,9 +10,9 @@ import pytest
 from conftest import STUDIES
 from landsurge.landslide.dynamics import SlideDynamics
 from landsurge.landslide.prescribed import PrescribedMotion
-from landsurge.runner import run_scene
-from landsurge.scene import load_scene
-from landsurge.valley_simulation import ValleySimulation
+from landsurge.workflows.runner import run_scene
+from landsurge.scenes.schema import load_scene
+from landsurge.runs.valley_simulation import ValleySimulation
 
 SUMMARY_KEYS = ["max_slide_speed_mps", "time_of_max_slide_speed_s", "max_slide_acceleration_mps2", "slide_distance_m",
                 "impact_speed_mps", "max_wave_amplitude_m", "time_of_max_wave_amplitude_s", "x_of_max_wave_amplitude_m",
@@ -189,7 +189,7 @@ def test_water_force_on_a_slide_at_rest_is_hydrostatic(tmp_path):
     q_along, q_normal, _, _ = np.mean(forces, axis=0)
     loads = m.loads(m.dynamics.position_m)
     assert loads.submerged_area_m2 == pytest.approx(m.body.shape.area_m2, rel=1e-6)
-    # measured along / normal, mean over 0.4-0.6 s (default preset, 2026-12-13): dx = 0.05 m -9.2 % / -6.9 %,
+    # measured along / normal, mean over 0.4-0.6 s (default preset): dx = 0.05 m -9.2 % / -6.9 %,
     # dx = 0.025 m -4.3 % / -3.5 %, dx = 0.0125 m -1.0 % / -2.3 % (this test's 0.25-0.5 s at 0.025 m: -4.9 % / -3.3 %):
     # converging from below
     assert q_along == pytest.approx(-loads.buoyancy_along_N, rel=0.08)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from landsurge.coupling import LoadsTable
+from landsurge.runs.coupling import LoadsTable
 from landsurge.landslide.body import SlideBody, SlideShape, clip_below, polygon_area
 from landsurge.landslide.dynamics import SlideDynamics
 from landsurge.landslide.path import GroundPath, PathError

@@ -1,5 +1,5 @@
 """The shipped landslide studies: a coarse CI run with an analytic check of the dry phase, and the long
-validation runs (marked) whose figures the README and the issue notes quote."""
+validation runs (marked) whose figures docs/landslides.md quotes."""
 import math
 
 import numpy as np
@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 
 from conftest import STUDIES
-from landsurge.runner import run_scene
-from landsurge.scene import load_scene
+from landsurge.workflows.runner import run_scene
+from landsurge.scenes.schema import load_scene
 
 
 def test_reservoir_study_coarse(tmp_path):

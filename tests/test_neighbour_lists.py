@@ -73,8 +73,8 @@ def test_lists_hold_exactly_the_pairs_within_the_radius(reach):
 
 
 def zhou(dx, *extra):
-    from landsurge.scene import load_scene
-    from landsurge.simulation import Simulation
+    from landsurge.scenes.schema import load_scene
+    from landsurge.runs.simulation import Simulation
 
     scene = load_scene(STUDIES / "dam_break_zhou.yaml", [f"resolution.dx_m={dx}", "output.progress=false",
                                                          "output.snapshot_interval_s=null", *extra])

@@ -12,8 +12,9 @@ import numpy as np
 import openpyxl
 import pytest
 
-from landsurge import validation_data
-from landsurge.output import files, plots
+from landsurge.scenes import validation_data
+from landsurge.output import files
+from landsurge.reports import plots
 from landsurge.output.vtk import VtkSeriesWriter
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -325,8 +326,8 @@ def test_probe_plot_overlays_every_experiment_of_a_probe(tmp_path):
 
     import matplotlib.image as mpimg
 
-    from landsurge.probe_plots import plot_probes
-    from landsurge.scene import load_scene
+    from landsurge.reports.probe_plots import plot_probes
+    from landsurge.scenes.schema import load_scene
 
     scene = load_scene(Path(__file__).resolve().parent.parent / "studies" / "dam_break_martin_moyce.yaml")
     (tmp_path / "scene.json").write_text(json.dumps(scene.model_dump(mode="json")))
@@ -344,8 +345,8 @@ def test_probe_axes_name_the_experiments_own_length_scale():
     import math
     from pathlib import Path
 
-    from landsurge.probe_plots import scalings
-    from landsurge.scene import load_scene
+    from landsurge.reports.probe_plots import scalings
+    from landsurge.scenes.schema import load_scene
 
     studies = Path(__file__).resolve().parent.parent / "studies"
     zhou = load_scene(studies / "dam_break_zhou.yaml")

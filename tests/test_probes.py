@@ -11,9 +11,9 @@ import pytest
 import yaml
 
 from conftest import STUDIES
-from landsurge.scene import SceneError, load_scene, scene_from_dict
-from landsurge.simulation import Simulation, sensor_face_points
-from landsurge.validate import validation_scene
+from landsurge.scenes.schema import SceneError, load_scene, scene_from_dict
+from landsurge.runs.simulation import Simulation, sensor_face_points
+from landsurge.workflows.validate import validation_scene
 
 RHO_G = 1000.0 * 9.81
 

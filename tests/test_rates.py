@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import naive
-from landsurge.scene import SolverConfig
+from landsurge.scenes.schema import SolverConfig
 from landsurge.sph import layout as L
 from landsurge.sph.cells import build_neighbour_list, sort_by_cell
 from landsurge.sph.corrections import reinitialise_density

@@ -21,8 +21,8 @@ import pandas as pd
 import pytest
 
 from conftest import STUDIES
-from landsurge.runner import run_scene
-from landsurge.scene import load_scene
+from landsurge.workflows.runner import run_scene
+from landsurge.scenes.schema import load_scene
 
 TRUTH = Path(__file__).resolve().parent / "truth" / "regression.json"
 RTOL = 1e-12

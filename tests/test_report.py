@@ -11,10 +11,11 @@ from PIL import Image
 from pypdf import PdfReader
 
 from conftest import STUDIES
-from landsurge.report import build_batch_report, build_case_report, fmt, report_command, sound_speed_advice
-from landsurge.runner import run_scene
-from landsurge.scene import load_scene
-from landsurge.surface import free_surface_lines, height_profile
+from landsurge.cli import report_command
+from landsurge.reports.report import build_batch_report, build_case_report, fmt, sound_speed_advice
+from landsurge.workflows.runner import run_scene
+from landsurge.scenes.schema import load_scene
+from landsurge.runs.surface import free_surface_lines, height_profile
 
 SCREENING = {
     "F": 0.8, "S": 0.2, "M": 1.3, "P": 0.55, "alpha_deg": 32.0, "impact_speed_mps": 6.1,
@@ -230,7 +231,7 @@ def _lowest_text(draw):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from landsurge.report import PAGE
+    from landsurge.reports.report import PAGE
 
     fig = Figure(figsize=PAGE)
     renderer = FigureCanvasAgg(fig).get_renderer()
@@ -241,7 +242,7 @@ def _lowest_text(draw):
 def test_summary_page_text_stays_above_the_footer(valley_run, tmp_path):
     """Nothing on the summary page runs into the footer (its rule at 0.045 of the page height): a few warnings
     are drawn there in the largest type that fits, many go on a page of their own."""
-    from landsurge.report import _Case, _title_page
+    from landsurge.reports.report import _Case, _title_page
 
     folder = tmp_path / "case"
     shutil.copytree(valley_run, folder)

@@ -12,12 +12,12 @@ from matplotlib.collections import PathCollection
 from matplotlib.figure import Figure
 
 from conftest import STUDIES
-from landsurge.cli import main
-from landsurge.landslide_plots import run_speed_scale, run_water_speeds, snapshot_figure, water_speed_scale
-from landsurge.report import (PAGE, SNAPSHOTS_PER_PAGE, _Case, _Graphics, _provenance_page, _snapshot_pages,
-                              _validity_value, snapshot_page_split)
-from landsurge.scene import Scene
-from landsurge.screening import distinct_digits, screening_command, validity_text
+from landsurge.cli import main, screening_command
+from landsurge.reports.landslide_plots import run_speed_scale, run_water_speeds, snapshot_figure, water_speed_scale
+from landsurge.reports.report import (PAGE, SNAPSHOTS_PER_PAGE, _Case, _Graphics, _provenance_page, _snapshot_pages,
+                                      _validity_value, snapshot_page_split)
+from landsurge.scenes.schema import Scene
+from landsurge.screening.equations import distinct_digits, validity_text
 from test_report import _texts, valley_report, valley_run  # noqa: F401  (module fixtures: small real runs)
 
 CODE_NAMES = ("inside_validity", "synolakis_H_over_h", "x_over_x_M", "alpha_deg", "3d_F", "_at_impact_zone_m")
@@ -177,7 +177,7 @@ def test_a_few_long_warnings_stay_on_the_summary_page(valley_run, tmp_path):  # 
     late run-up, the screening outside its ranges) stay on page 1, above the footer, in readable type."""
     import shutil
 
-    from landsurge.report import WARNING_SIZES, _title_page, _warnings
+    from landsurge.reports.report import WARNING_SIZES, _title_page, _warnings
     from test_report import _lowest_text
 
     folder = tmp_path / "case"

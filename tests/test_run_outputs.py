@@ -8,9 +8,9 @@ import pytest
 from PIL import Image
 
 from conftest import STUDIES
-from landsurge.live import LiveView
-from landsurge.runner import run_scene
-from landsurge.scene import load_scene
+from landsurge.runs.live import LiveView
+from landsurge.workflows.runner import run_scene
+from landsurge.scenes.schema import load_scene
 
 T_END = 2.0
 FRAMES = 10
@@ -107,7 +107,7 @@ def test_live_view_throttles_itself():
 def test_max_amplitude_is_taken_over_open_water(coarse_run):
     """max_wave_amplitude_m is the envelope's maximum where the still water is at least 0.2 H deep (nearer
     the shores the height above the level is swash, reported as run-up)."""
-    from landsurge.coupling import make_path
+    from landsurge.scenes.slide import make_path
 
     out, result, _ = coarse_run
     s = result.summary

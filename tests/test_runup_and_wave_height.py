@@ -10,10 +10,10 @@ from pypdf import PdfReader
 
 from conftest import STUDIES
 from landsurge.landslide.body import SlideBody
-from landsurge.report import build_case_report
-from landsurge.runner import far_bank_warning, run_scene, write_screening
-from landsurge.scene import load_scene
-from landsurge.wave_records import highest_wave, hysteresis_band, zero_upcrossing_waves
+from landsurge.reports.report import build_case_report
+from landsurge.workflows.runner import far_bank_warning, run_scene, write_screening
+from landsurge.scenes.schema import load_scene
+from landsurge.runs.wave_records import highest_wave, hysteresis_band, zero_upcrossing_waves
 
 BASE = STUDIES / "reservoir_landslide.yaml"
 
@@ -69,7 +69,7 @@ def test_a_record_ending_before_its_trough_has_no_wave_and_a_leading_trough_is_n
 def test_submerged_fraction_never_exceeds_one_and_is_one_under_water():
     """Over the slide's whole path, directly and through the interpolated load table the run uses."""
     scene = load_scene(BASE)
-    from landsurge.coupling import make_body, make_path
+    from landsurge.scenes.slide import make_body, make_path
 
     path = make_path(scene)
     body = make_body(scene, path)
@@ -82,7 +82,7 @@ def test_submerged_fraction_never_exceeds_one_and_is_one_under_water():
         if float(np.max(oz)) < scene.valley.water_level_m - 1.0:
             assert fractions[-1] == pytest.approx(1.0, rel=1e-9)
     assert max(fractions) <= 1.0 + 1e-12
-    from landsurge.coupling import LoadsTable
+    from landsurge.runs.coupling import LoadsTable
 
     table = LoadsTable(body, 0.0, path.length_m - body.length_m, 0.37)
     between = [table(q) for q in np.linspace(scene.slide.start_s_m, path.length_m - body.length_m, 997)]
@@ -134,10 +134,10 @@ def test_still_water_runs_up_nowhere():
                               "output.animation_frames=0"])
     data = scene.model_dump(mode="json")
     data["slide"] = None
-    from landsurge.scene import scene_from_dict
+    from landsurge.scenes.schema import scene_from_dict
 
     still = scene_from_dict(data, "still")
-    from landsurge.valley_simulation import ValleySimulation
+    from landsurge.runs.valley_simulation import ValleySimulation
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -152,8 +152,8 @@ def test_a_cut_off_run_up_has_no_expected_error(monkeypatch):
     """A convergence study whose run-ups were cut off (overtopped or still rising) does not quote an error for
     them: the differences between bounds are not an error.  The shipped reservoir study ran on the former, lower
     bank and is marked so."""
-    from landsurge import fidelity
-    from landsurge.convergence import VALLEY_MEASURES, analyse
+    from landsurge.scenes import fidelity
+    from landsurge.workflows.convergence import VALLEY_MEASURES, analyse
 
     levels = [{"level": lv, "dx_m": 4.0 / lv, "status": "ok", "max_wave_amplitude_m": a, "max_runup_m": r,
                "max_slide_speed_mps": 16.8} for lv, a, r in ((0.25, 12.3, 19.8), (0.5, 12.1, 23.2), (1.0, 13.3, 23.9))]
@@ -177,7 +177,7 @@ def test_a_cut_off_run_up_has_no_expected_error(monkeypatch):
 def test_the_batch_report_marks_an_overtopped_run_up_as_a_lower_bound(tmp_path):
     from test_batch_report import case_row, write_batch_folder
 
-    from landsurge.report import build_batch_report
+    from landsurge.reports.report import build_batch_report
 
     rows = [case_row("base"), case_row("dense", density=3000.0)]
     rows[1]["runup_status"] = "overtopped"
@@ -193,7 +193,7 @@ def test_a_jet_over_air_is_not_read_as_the_wave_crest():
     SURFACE_GAP_SPACINGS spacings: a plunging jet or splash sheet above air (here 0.5 m above a column 1 m deep)
     is left out, a column with ordinary lattice spacing is read to its top, and a dry bin is NaN (a naive maximum
     would read the jet)."""
-    from landsurge.valley_simulation import SURFACE_GAP_SPACINGS, surface_profile
+    from landsurge.runs.valley_simulation import SURFACE_GAP_SPACINGS, surface_profile
 
     dx = 0.1
     col = np.linspace(0.0, 1.0, 11)

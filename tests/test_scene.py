@@ -6,7 +6,7 @@ import pytest
 import yaml
 
 from conftest import STUDIES
-from landsurge.scene import SceneError, load_scene
+from landsurge.scenes.schema import SceneError, load_scene
 
 
 def write_scene(tmp_path, mutate):
@@ -87,7 +87,7 @@ def test_set_override_and_preset():
 
 
 def test_seed_lattice_gives_paper_particle_count():
-    from landsurge.tank import build_tank_particles
+    from landsurge.scenes.tank import build_tank_particles
 
     scene = load_scene(STUDIES / "dam_break_zhou.yaml", ["preset=seed", "resolution.dx_m=0.03"])
     particles = build_tank_particles(scene, 0.03, scene.sound_speed_mps())
@@ -136,7 +136,7 @@ def test_bad_valley_input_names_field_and_range(overrides, field, allowed):
 def test_scene_needs_one_geometry():
     data = yaml.safe_load((STUDIES / "wedge_slide.yaml").read_text())
     data["tank"] = {"length_m": 2.0, "height_m": 1.0}
-    from landsurge.scene import scene_from_dict
+    from landsurge.scenes.schema import scene_from_dict
 
     with pytest.raises(SceneError, match="exactly one of tank"):
         scene_from_dict(data, "x.yaml")

@@ -11,21 +11,12 @@ import pytest
 from click.testing import CliRunner
 
 from conftest import STUDIES
-from landsurge.scene import load_scene
-from landsurge.screening import (
-    RANGES_2D,
-    ScreeningInputError,
-    ScreeningInputs,
-    energy_line_speed,
-    impulse_product,
-    koerner_speed,
-    max_wave_2d,
-    runup_synolakis,
-    screen,
-    screen_scene,
-    screening_command,
-    synolakis_limit,
-)
+from landsurge.cli import screening_command
+from landsurge.landslide.dynamics import energy_line_speed
+from landsurge.scenes.schema import load_scene
+from landsurge.screening.equations import (RANGES_2D, ScreeningInputError, ScreeningInputs, impulse_product,
+                                           koerner_speed, max_wave_2d, runup_synolakis, screen, screen_scene,
+                                           synolakis_limit)
 
 G = 9.81
 # the manual's Example 1: rockfall of 220 000 m3, 12 m thick, 100 m wide, 1700 kg/m3, 58 m/s, 40 deg, h = 80 m
@@ -401,10 +392,10 @@ def test_the_heller_range_study_lies_inside_every_2d_validity_range():
     """studies/granular_slide_heller_range.yaml is the scene where SPH is compared with the screening inside
     the screening's own ranges (issue 22, part 3): F, S, M, P, alpha, D and V all inside Heller et al.'s 2D
     ranges, the gauge G2 at the screening's x_M."""
-    from landsurge.scene import load_scene
-    from landsurge.screening import INSIDE_VALIDITY_KEYS, screen_scene
-    from landsurge.validate import study_path
-    from landsurge.wave_validation import HELLER_RANGE
+    from landsurge.scenes.schema import load_scene
+    from landsurge.screening.equations import INSIDE_VALIDITY_KEYS, screen_scene
+    from landsurge.workflows.validate import study_path
+    from landsurge.workflows.wave_validation import HELLER_RANGE
 
     scene = load_scene(study_path(HELLER_RANGE))
     out = screen_scene(scene)
@@ -424,10 +415,10 @@ def test_sph_beside_the_screening_reads_the_run_as_heller_measured(tmp_path):
     import numpy as np
     import pandas as pd
 
-    from landsurge.scene import load_scene
-    from landsurge.screening import screen_scene
-    from landsurge.validate import study_path
-    from landsurge.wave_validation import HELLER_RANGE, HELLER_X_MIN, screening_comparison
+    from landsurge.scenes.schema import load_scene
+    from landsurge.screening.equations import screen_scene
+    from landsurge.workflows.validate import study_path
+    from landsurge.workflows.wave_validation import HELLER_RANGE, HELLER_X_MIN, screening_comparison
 
     scene = load_scene(study_path(HELLER_RANGE))
     (tmp_path / "scene.json").write_text(json.dumps(scene.model_dump(mode="json")))

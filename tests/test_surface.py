@@ -1,8 +1,9 @@
-"""The free-surface line from particles (landsurge.surface): lattice bodies with known surfaces."""
+"""The free-surface line from particles (landsurge.runs.surface): lattice bodies with known surfaces."""
 import numpy as np
 import pytest
 
-from landsurge.surface import bench_render, free_surface_lines, height_profile, line_length
+from landsurge.runs.surface import free_surface_lines, height_profile, line_length
+from landsurge.workflows.bench import bench_render
 
 DX = 0.5
 

@@ -10,10 +10,10 @@ import math
 import numpy as np
 import pytest
 
-from landsurge.runner import run_scene
-from landsurge.scene import load_scene
-from landsurge.validate import study_path
-from landsurge import wave_validation as wv
+from landsurge.workflows.runner import run_scene
+from landsurge.scenes.schema import load_scene
+from landsurge.workflows.validate import study_path
+from landsurge.workflows import wave_validation as wv
 
 SCENE = study_path(wv.SYNOLAKIS)
 
@@ -40,7 +40,7 @@ def test_each_height_stands_where_the_benchmark_puts_it(h):
     assert wave.height_m == pytest.approx(h * geo.depth_m)
     assert geo.toe_x_m - wave.crest_x_m == pytest.approx(wv.solitary_crest_offset_m(h, geo.depth_m))
     # the tail behind the crest lies over the flat bed down to 1 % of H, not against the left wall
-    from landsurge.initial_wave import half_extent_m
+    from landsurge.scenes.initial_wave import half_extent_m
     assert wave.crest_x_m - half_extent_m(wave.height_m, geo.depth_m, fraction=0.01) > scene.valley.profile_m[0][0]
     assert geo.shoreline_x_m - geo.toe_x_m == pytest.approx(wv.BEACH_COT * geo.depth_m)
 
@@ -111,7 +111,7 @@ def test_ci_variant_reproduces_its_stored_results(coarse):
 
 def test_the_validation_report_draws_the_beach_figures(coarse, tmp_path):
     out, _ = coarse
-    from landsurge.validate import wave_figures
+    from landsurge.workflows.validate import wave_figures
 
     figures = wave_figures(tmp_path, {"solitary_runup_synolakis_H0p3": out})
     assert {f.name for f in figures} == {"synolakis_profiles_H0.3.png", "synolakis_runup.png"}

@@ -13,11 +13,11 @@ import pytest
 
 from conftest import STUDIES
 from landsurge.output.files import read_timeseries
-from landsurge.runner import run_scene
-from landsurge.scene import load_scene
+from landsurge.workflows.runner import run_scene
+from landsurge.scenes.schema import load_scene
 from landsurge.sph.layout import FLUID
-from landsurge.validate import (PLATEAU_POINT, PLATEAU_TARGET, martin_moyce_measures, measures_for,
-                                still_tank_measures, validation_scene, zhou_measures)
+from landsurge.workflows.validate import (PLATEAU_POINT, PLATEAU_TARGET, martin_moyce_measures, measures_for,
+                                          still_tank_measures, validation_scene, zhou_measures)
 
 
 def run(tmp_path_factory, study, overrides):
@@ -90,13 +90,13 @@ def test_zhou_dam_break_p1_point_is_reported_beside_the_target(zhou):
 @pytest.fixture(scope="module")
 def zhou_h120(tmp_path_factory):
     """The Zhou dam break at H/dx = 120 (dx = 0.005 m, 28,800 water particles, 54,149 steps to 1.35 s, which covers
-    the plateau window to t sqrt(g/H) = 5.2): 13 min with both threads on this project's machine (2026-12-14)."""
+    the plateau window to t sqrt(g/H) = 5.2): about 13 min with both threads on this project's machine."""
     return run(tmp_path_factory, "dam_break_zhou", ["resolution.dx_m=0.005", "time.t_end_s=1.35"])
 
 
 @pytest.mark.validation
 def test_zhou_dam_break_targets_at_h_dx_120(zhou_h120):
-    """All three Zhou targets at H/dx = 120, the same tolerances (measured 2026-12-14: P1 onset 2.604, plateau
+    """All three Zhou targets at H/dx = 120, the same tolerances (reached: P1 onset 2.604, plateau
     0.482 rho g H = -10.7 %, front 2.754 m; the largest density error 0.0419, the xfail below)."""
     out, result = zhou_h120
     assert result.summary["water_depth_over_dx"] >= 119.9
@@ -121,16 +121,16 @@ def test_zhou_dam_break_density_at_h_dx_120(zhou_h120):
 
 @pytest.fixture(scope="module")
 def zhou_h120_c2000(tmp_path_factory):
-    """The same run with c0 = sqrt(2000 g H), 1.41 times the default preset's: 75,322 steps, 18 min with both
-    threads on this project's machine (2026-12-14)."""
+    """The same run with c0 = sqrt(2000 g H), 1.41 times the default preset's: 75,322 steps, about 18 min with both
+    threads on this project's machine."""
     return run(tmp_path_factory, "dam_break_zhou", ["resolution.dx_m=0.005", "time.t_end_s=1.35",
                                                     "solver.eos.sound_speed_coefficient=2000"])
 
 
 @pytest.mark.validation
 def test_zhou_dam_break_all_four_at_h_dx_120_with_c0_raised(zhou_h120_c2000):
-    """With the sound speed 1.41 times the default's the H/dx = 120 run meets the density bound too (measured
-    2026-12-13: P1 onset 2.612, plateau 0.471 rho g H = -12.7 %, front 2.743 m, density error 0.0285, the tension
+    """With the sound speed 1.41 times the default's the H/dx = 120 run meets the density bound too (reached:
+    P1 onset 2.612, plateau 0.471 rho g H = -12.7 %, front 2.743 m, density error 0.0285, the tension
     at the foot of the right wall at t = 0.610 s, 0.042 with the default c0)."""
     out, result = zhou_h120_c2000
     s = result.summary
@@ -164,7 +164,7 @@ def test_still_tank_stays_still(still):
 def test_still_tank_stays_still_with_particle_shifting(tmp_path_factory):
     """The particle-shifting option in its shipped form (the tangential part of grad C near the free surface,
     none at it) keeps the still tank's targets: shifting that also pushes along the surface normal lifts still
-    water (README, Validation: 1.18 mm in 60 s at H/dx = 10).  Measured at H/dx = 10 over 60 s: 0.12 mm."""
+    water (docs/decisions.md, Particle shifting: 1.18 mm in 60 s at H/dx = 10).  Measured at H/dx = 10 over 60 s: 0.12 mm."""
     out, result = run(tmp_path_factory, "still_tank", ["resolution.dx_m=0.05", "solver.shifting.coefficient=0.75"])
     assert result.summary["fluid_particles_removed"] == 0
     measures = still_tank_measures(read_timeseries(out), result.summary)
@@ -173,7 +173,7 @@ def test_still_tank_stays_still_with_particle_shifting(tmp_path_factory):
 
 
 def test_still_tank_no_particle_in_or_below_a_wall(tmp_path):
-    from landsurge.simulation import Simulation
+    from landsurge.runs.simulation import Simulation
 
     scene = load_scene(STUDIES / "still_tank.yaml", ["resolution.dx_m=0.1", "time.t_end_s=1.0",
                                                      "output.snapshot_interval_s=null"])
@@ -227,7 +227,7 @@ def test_term_costs_table_accounts_for_every_particle():
     """`landsurge bench --terms` on a small count: one row per case, the same water count in every case, and the
     per-particle, per-water-particle and per-wet-particle costs consistent with the step time (no timing is
     asserted: speed is measured by the benchmark, not by tests)."""
-    from landsurge.bench import TERM_CASES, term_costs
+    from landsurge.workflows.bench import TERM_CASES, term_costs
 
     table = term_costs(n_fluid=400, steps=3, repeats=1)
     assert list(table["case"]) == [label for label, _, _ in TERM_CASES]
@@ -244,7 +244,7 @@ def test_term_costs_table_accounts_for_every_particle():
 def test_validation_report_lists_only_the_plots_of_its_own_runs(tmp_path):
     """A folder left in the report folder by an earlier call with another preset is not listed as this
     report's evidence."""
-    from landsurge.validate import validation_markdown
+    from landsurge.workflows.validate import validation_markdown
 
     for run in ("still_tank_default", "still_tank_seed"):
         (tmp_path / run).mkdir()
@@ -258,7 +258,7 @@ def test_validation_report_lists_only_the_plots_of_its_own_runs(tmp_path):
 def test_a_reported_row_is_neither_a_pass_nor_a_failure(tmp_path):
     """The point at 0.160 m is reported, not a target: the report says so, and `landsurge validate` does not fail
     on it (its exit code follows the targets alone)."""
-    from landsurge.validate import validation_markdown
+    from landsurge.workflows.validate import validation_markdown
 
     table = pd.DataFrame([{"preset": "default", "study": "dam_break_zhou", "measure": PLATEAU_POINT, "value": 0.41,
                            "experiment": 0.54, "error": -0.23, "tolerance": "reported, not a target", "pass": None},
@@ -275,7 +275,7 @@ def test_a_reported_row_is_neither_a_pass_nor_a_failure(tmp_path):
 def test_validate_runs_the_laboratory_waves_at_their_spacings():
     """`landsurge validate` runs the Zhou & Teng slide and the Synolakis beach too: the validation spacings (5 mm;
     d/20 at H/d 0.3, 0.1 and 0.2), and with --quick the CI variants (9.5 mm; d/20 -> d/10, H/d 0.3 only)."""
-    from landsurge.validate import wave_runs
+    from landsurge.workflows.validate import wave_runs
 
     full = {r.folder: r.scene for r in wave_runs(quick=False)}
     assert full["submarine_slide_zhou_teng"].resolution.dx_m == 0.005
@@ -292,7 +292,7 @@ def test_validate_runs_the_laboratory_waves_at_their_spacings():
 def test_a_slide_runs_energy_check_is_net_of_the_slides_work():
     """The water of a slide run gains the work the slide does on it: the validation's energy check is then the gain
     beyond that work, (E_end - E0 - W) / E0 <= 0.01; a run without a slide keeps max E(t)/E0 - 1 <= 0.01."""
-    from landsurge.validate import health_measures
+    from landsurge.workflows.validate import health_measures
 
     base = {"status": "ok", "max_density_error": 0.01, "fluid_particles_accounted": True,
             "energy_initial_J_per_m": 100.0, "energy_final_J_per_m": 104.0, "energy_rise": 0.05}

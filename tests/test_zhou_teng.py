@@ -11,13 +11,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from landsurge.coupling import make_body, make_path
+from landsurge.scenes.slide import make_body, make_path
 from landsurge.landslide.prescribed import PrescribedMotion
-from landsurge.runner import run_scene
-from landsurge.scene import SceneError, load_scene
-from landsurge.validate import study_path
-from landsurge.validation_data import dataset_path
-from landsurge import wave_validation as wv
+from landsurge.workflows.runner import run_scene
+from landsurge.scenes.schema import SceneError, load_scene
+from landsurge.workflows.validate import study_path
+from landsurge.scenes.validation_data import dataset_path
+from landsurge.workflows import wave_validation as wv
 
 SCENE = study_path(wv.ZHOU_TENG)
 
@@ -139,7 +139,7 @@ def test_ci_variant_is_shifted_by_one_constant_time_against_both_gauges(coarse):
 
 
 # the CI variant's targets (ZT_CI tolerances), each its own test; those SPH does not meet are strict xfails that
-# name the value reached (README, Validation: the waves of a submarine slide), so a fix that meets one shows
+# name the value reached (docs/validation_waves.md, section 1), so a fix that meets one shows
 CI_MISSED = {
     "g2 leading crest [mm]": "13.1 mm against 7.8 mm (+68 %)",
     "g2 leading crest time [s]": "0.56 s against 0.95 s: the constant shift",

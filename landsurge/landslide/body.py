@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .dynamics import SlideLoads
-from .path import GroundPath
+from landsurge.landslide.dynamics import SlideLoads
+from landsurge.landslide.path import GroundPath
 
 
 def polygon_area(xs, zs) -> float:

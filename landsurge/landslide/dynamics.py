@@ -279,3 +279,10 @@ class SlideDynamics:
     def record(self) -> dict[str, float]:
         """One time-series row."""
         return state_record(self)
+
+
+def energy_line_speed(drop_m: float, run_m: float, mu: float, v0_mps: float = 0.0, g: float = 9.81) -> float:
+    """Koerner's energy line over any profile (Heller et al. 2009, the landslide impulse-wave manual):
+    Vs^2 = v0^2 + 2 g (dz - tan(delta) dx).  On each straight piece dz (1 - tan(delta) cot(alpha)) =
+    dz - tan(delta) dx, so this is Eq. (3.5) chained as by Eq. (3.9) over the pieces the centroid crosses (dx its horizontal travel)."""
+    return math.sqrt(max(v0_mps ** 2 + 2.0 * g * (drop_m - mu * run_m), 0.0))

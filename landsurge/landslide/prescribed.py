@@ -13,7 +13,8 @@ from typing import Callable
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .dynamics import FORCE_KEYS, WORK_KEYS, SlideLoads, budget_error, check_finite, check_step, state_record
+from landsurge.landslide.dynamics import (FORCE_KEYS, WORK_KEYS, SlideLoads, budget_error, check_finite, check_step,
+                                          state_record)
 
 
 class PrescribedMotion:

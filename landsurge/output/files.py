@@ -47,6 +47,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
         raise
 
+# a batch case folder's record of where the case came from (its table row and inputs), read by its report
+CASE_INPUTS_FILE = "case_inputs.json"
+
 
 def _fsync_file(path: Path) -> None:
     """Flush a closed file's content to disk before it is renamed into place."""

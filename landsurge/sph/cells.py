@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .layout import FLUID, REMOVED
+from landsurge.sph.layout import FLUID, REMOVED
 
 
 @njit(cache=True)

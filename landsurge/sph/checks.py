@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from . import layout as L
+from landsurge.sph import layout as L
 
 
 @njit(cache=True)

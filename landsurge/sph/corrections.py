@@ -18,11 +18,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernels import kernel_shape
-from .layout import (
-    F_MASS, F_RHO, F_X, F_Y, FLUID, O_FREE_SURFACE_RESET, O_KERNEL, O_REINIT,
-    P_FREE_SURFACE_DIV, P_H, P_KERNEL_NORM, P_RHO0, R_DIV_R, REINIT_MLS, REINIT_NONE,
-)
+from landsurge.sph.kernels import kernel_shape
+from landsurge.sph.layout import (F_MASS, F_RHO, F_X, F_Y, FLUID, O_FREE_SURFACE_RESET, O_KERNEL, O_REINIT,
+                                  P_FREE_SURFACE_DIV, P_H, P_KERNEL_NORM, P_RHO0, R_DIV_R, REINIT_MLS, REINIT_NONE)
 
 
 @njit(cache=True, inline="always")

@@ -6,8 +6,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .kernels import kernel_shape
-from .layout import F_MASS, F_P, F_RHO, F_VX, F_VY, F_X, F_Y, FLUID
+from landsurge.sph.kernels import kernel_shape
+from landsurge.sph.layout import F_MASS, F_P, F_RHO, F_VX, F_VY, F_X, F_Y, FLUID
 
 
 @njit(cache=True)

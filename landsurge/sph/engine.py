@@ -14,20 +14,19 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .cells import build_neighbour_list, permute_ints, permute_rows, sort_by_cell_into
-from .corrections import reinitialise_density
-from .integrators import corrector_stage, predictor_stage, restore_start_of_step, save_start_of_step
-from .layout import (
-    DIFF_ANTUONO, F_DRY, F_MASS, F_RHO, F_VX, F_VY, F_X, F_XL, F_Y, F_YL, FLUID,
-    N_SORTED_FIELDS, N_SORTED_FIELDS_GRADIENTS, N_STEP_FIELDS, O_CELL_REACH, O_DIFFUSION, O_NCX, O_NCY, O_REINIT,
-    O_REINIT_EVERY, O_VISCOSITY, P_C0, P_CELL, P_CFL, P_DT_FIXED, P_DT_MAX, P_H, P_NU, P_RHO0,
-    P_DAMP_RATE, P_DAMP_X0, P_DAMP_X1, P_PISTON_BAND, P_PISTON_EXTREMUM_BAND, P_PISTON_FACE_OFFSET, P_PISTON_GAIN,
-    P_PISTON_NEAR_FIELD,
-    P_PISTON_LEVEL, P_PISTON_TIME_SCALE, P_PISTON_XMAX, P_PISTON_XMIN, P_SKIN, PISTON_BODY, WALL, P_XMAX, P_XMIN,
-    P_YMAX, P_YMIN, R_AX, R_AY, R_VISC_DT,
-    REINIT_NONE, REMOVED, STATUS_DENSITY, STATUS_DT_COLLAPSE, STATUS_NONFINITE, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL,
-)
-from .rates import evaluate, mark_dry_walls
+from landsurge.sph.cells import build_neighbour_list, permute_ints, permute_rows, sort_by_cell_into
+from landsurge.sph.corrections import reinitialise_density
+from landsurge.sph.integrators import corrector_stage, predictor_stage, restore_start_of_step, save_start_of_step
+from landsurge.sph.layout import (DIFF_ANTUONO, F_DRY, F_MASS, F_RHO, F_VX, F_VY, F_X, F_XL, F_Y, F_YL, FLUID,
+                                  N_SORTED_FIELDS, N_SORTED_FIELDS_GRADIENTS, N_STEP_FIELDS, O_CELL_REACH, O_DIFFUSION,
+                                  O_NCX, O_NCY, O_REINIT, O_REINIT_EVERY, O_VISCOSITY, P_C0, P_CELL, P_CFL, P_DT_FIXED,
+                                  P_DT_MAX, P_H, P_NU, P_RHO0, P_DAMP_RATE, P_DAMP_X0, P_DAMP_X1, P_PISTON_BAND,
+                                  P_PISTON_EXTREMUM_BAND, P_PISTON_FACE_OFFSET, P_PISTON_GAIN, P_PISTON_NEAR_FIELD,
+                                  P_PISTON_LEVEL, P_PISTON_TIME_SCALE, P_PISTON_XMAX, P_PISTON_XMIN, P_SKIN,
+                                  PISTON_BODY, WALL, P_XMAX, P_XMIN, P_YMAX, P_YMIN, R_AX, R_AY, R_VISC_DT, REINIT_NONE,
+                                  REMOVED, STATUS_DENSITY, STATUS_DT_COLLAPSE, STATUS_NONFINITE, VISC_LAMINAR,
+                                  VISC_LAMINAR_ARTIFICIAL)
+from landsurge.sph.rates import evaluate, mark_dry_walls
 
 # slots of the loop's running scalars (float64 array carried between calls)
 S_TIME = 0

@@ -20,12 +20,10 @@ from dataclasses import dataclass
 
 from numba import njit, prange
 
-from .layout import (
-    F_RHO, F_RHO0, F_VX, F_VX0, F_VY, F_VY0, F_X, F_X0, F_Y, F_Y0, FLUID,
-    INTEGRATOR_PREDICTOR_CORRECTOR, INTEGRATOR_SYMPLECTIC, O_INTEGRATOR, O_WALL, P_H, P_RHO0,
-    P_SHIFT_A, P_XSPH_EPS, R_AX, R_AY, R_DRHO, R_GRAD_C_X, R_GRAD_C_Y, R_XSPH_X, R_XSPH_Y, WALL,
-    WALL_DYNAMIC,
-)
+from landsurge.sph.layout import (F_RHO, F_RHO0, F_VX, F_VX0, F_VY, F_VY0, F_X, F_X0, F_Y, F_Y0, FLUID,
+                                  INTEGRATOR_PREDICTOR_CORRECTOR, INTEGRATOR_SYMPLECTIC, O_INTEGRATOR, O_WALL, P_H,
+                                  P_RHO0, P_SHIFT_A, P_XSPH_EPS, R_AX, R_AY, R_DRHO, R_GRAD_C_X, R_GRAD_C_Y, R_XSPH_X,
+                                  R_XSPH_Y, WALL, WALL_DYNAMIC)
 
 
 @dataclass(frozen=True)

@@ -16,19 +16,17 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernels import KERNEL_WENDLAND_C2, kernel_shape, kernel_shape_derivative_over_q
-from .layout import (
-    DIFF_ANTUONO, DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_DRY, F_GRAD_RHO_X, F_GRAD_RHO_Y, F_MASS, F_P,
-    F_P_OVER_RHO2, F_RHO, F_VOLUME, F_VX, F_VY, F_X, F_Y,
-    FLUID,
-    O_CELL_REACH, O_DIFFUSION, O_DIFFUSION_WALLS, O_KERNEL, O_NCX, O_NCY, O_VISCOSITY, O_WALL, O_WALL_CONTACT, O_WALL_NO_SLIP, O_WALL_PRESSURE_CLAMP, O_XSPH,
-    P_ALPHA, P_B, P_C0, P_CELL, P_DELTA, P_ETA2, P_GAMMA, P_GX, P_GY, P_H, P_KERNEL_NORM,
-    P_CONTACT_R0, P_LJ_D, P_LJ_P1, P_LJ_P2, P_LJ_R0, P_NU, P_FREE_SURFACE_DIV, P_RHO0, P_SHIFT_A, P_SHIFT_DIV, P_WALL_VISC_FACTOR, P_XMIN, P_YMIN,
-    R_AX, R_AY, R_DIV_R, R_DRHO, R_GRAD_C_X, R_GRAD_C_Y, R_GRAD_RHO_X, R_GRAD_RHO_Y, R_NEIGHBOURS, R_VISC_DT,
-    R_XSPH_X, R_XSPH_Y,
-    VISC_ARTIFICIAL, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL, WALL, WALL_ADAMI, WALL_DYNAMIC,
-    WALL_LENNARD_JONES,
-)
+from landsurge.sph.kernels import KERNEL_WENDLAND_C2, kernel_shape, kernel_shape_derivative_over_q
+from landsurge.sph.layout import (DIFF_ANTUONO, DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_DRY, F_GRAD_RHO_X,
+                                  F_GRAD_RHO_Y, F_MASS, F_P, F_P_OVER_RHO2, F_RHO, F_VOLUME, F_VX, F_VY, F_X, F_Y,
+                                  FLUID, O_CELL_REACH, O_DIFFUSION, O_DIFFUSION_WALLS, O_KERNEL, O_NCX, O_NCY,
+                                  O_VISCOSITY, O_WALL, O_WALL_CONTACT, O_WALL_NO_SLIP, O_WALL_PRESSURE_CLAMP, O_XSPH,
+                                  P_ALPHA, P_B, P_C0, P_CELL, P_DELTA, P_ETA2, P_GAMMA, P_GX, P_GY, P_H, P_KERNEL_NORM,
+                                  P_CONTACT_R0, P_LJ_D, P_LJ_P1, P_LJ_P2, P_LJ_R0, P_NU, P_FREE_SURFACE_DIV, P_RHO0,
+                                  P_SHIFT_A, P_SHIFT_DIV, P_WALL_VISC_FACTOR, P_XMIN, P_YMIN, R_AX, R_AY, R_DIV_R,
+                                  R_DRHO, R_GRAD_C_X, R_GRAD_C_Y, R_GRAD_RHO_X, R_GRAD_RHO_Y, R_NEIGHBOURS, R_VISC_DT,
+                                  R_XSPH_X, R_XSPH_Y, VISC_ARTIFICIAL, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL, WALL,
+                                  WALL_ADAMI, WALL_DYNAMIC, WALL_LENNARD_JONES)
 
 
 @njit(cache=True, inline="always")

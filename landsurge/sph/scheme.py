@@ -5,9 +5,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import layout as L
-from .integrators import integrator_spec
-from .kernels import kernel_spec
+from landsurge.sph import layout as L
+from landsurge.sph.integrators import integrator_spec
+from landsurge.sph.kernels import kernel_spec
 
 VISCOSITY_IDS = {"none": L.VISC_NONE, "artificial": L.VISC_ARTIFICIAL, "laminar": L.VISC_LAMINAR,
                  "laminar+artificial": L.VISC_LAMINAR_ARTIFICIAL}
@@ -37,7 +37,7 @@ class Domain:
 
 def build_scheme(solver, *, dx: float, spacing: float, rho0: float, c0: float, gravity: float,
                  water_depth: float, domain: Domain):
-    """Return (params, options, h) for a :class:`~landsurge.scene.SolverConfig`.
+    """Return (params, options, h) for a :class:`~landsurge.scenes.schema.SolverConfig`.
 
     ``dx`` is the lattice parameter d0 (h = h_over_dx * d0); ``spacing`` the distance from a wall face to
     the first fluid row times two (the Lennard-Jones cut-off r0).

@@ -10,15 +10,14 @@ import time
 
 import numpy as np
 
-from . import layout as L
-from .cells import build_neighbour_list, sort_by_cell
-from .engine import (
-    N_SCALARS, S_DT, S_LIST_BUILDS, S_LIST_NEEDED, S_LIST_VALID, S_MAX_DENSITY_DEVIATION, S_MAX_DENSITY_ERROR,
-    S_MAX_DENSITY_ERROR_PARTICLE, S_MAX_DENSITY_ERROR_TIME, S_MAX_DENSITY_ERROR_X, S_MAX_DENSITY_ERROR_Y, S_REMOVED,
-    S_STATUS, S_STATUS_PARTICLE, S_STEP, S_TIME,
-)
-from .engine import body_forces, run_steps
-from .rates import evaluate
+from landsurge.sph import layout as L
+from landsurge.sph.cells import build_neighbour_list, sort_by_cell
+from landsurge.sph.engine import (N_SCALARS, S_DT, S_LIST_BUILDS, S_LIST_NEEDED, S_LIST_VALID, S_MAX_DENSITY_DEVIATION,
+                                  S_MAX_DENSITY_ERROR, S_MAX_DENSITY_ERROR_PARTICLE, S_MAX_DENSITY_ERROR_TIME,
+                                  S_MAX_DENSITY_ERROR_X, S_MAX_DENSITY_ERROR_Y, S_REMOVED, S_STATUS, S_STATUS_PARTICLE,
+                                  S_STEP, S_TIME)
+from landsurge.sph.engine import body_forces, run_steps
+from landsurge.sph.rates import evaluate
 
 
 class WaterSolver:

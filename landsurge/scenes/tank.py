@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .sph.layout import FLUID, WALL
-from .sph.scheme import Domain
+from landsurge.sph.layout import FLUID, WALL
+from landsurge.sph.scheme import Domain
 
 
 @dataclass

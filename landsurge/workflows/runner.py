@@ -5,9 +5,9 @@ import json
 import sys
 from pathlib import Path
 
-from .output.files import atomic_write_text, to_json_safe
-from .scene import Scene
-from .simulation import RunResult, Simulation
+from landsurge.output.files import atomic_write_text, to_json_safe
+from landsurge.scenes.schema import Scene
+from landsurge.runs.simulation import RunResult, Simulation
 
 
 def default_out_dir(scene: Scene) -> Path:
@@ -16,14 +16,14 @@ def default_out_dir(scene: Scene) -> Path:
 
 def run_scene(scene: Scene, out_dir=None, *, progress=None, snapshots=True, plots=True, live=None) -> RunResult:
     """Build, run and plot a scene; the resolved scene is written first, so results are always traceable.
-    ``live``: a :class:`landsurge.live.LiveView` to watch it."""
+    ``live``: a :class:`landsurge.runs.live.LiveView` to watch it."""
     out_dir = Path(out_dir) if out_dir is not None else default_out_dir(scene)
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / "scene.json", json.dumps(scene.model_dump(mode="json"), indent=2))
     if scene.resolution.fidelity == "screening":
         return run_screening_only(scene, out_dir, report=plots)
     if scene.valley is not None:
-        from .valley_simulation import ValleySimulation
+        from landsurge.runs.valley_simulation import ValleySimulation
 
         pre_run = []
         if scene.slide is not None:
@@ -36,7 +36,7 @@ def run_scene(scene: Scene, out_dir=None, *, progress=None, snapshots=True, plot
         result.summary["pre_run_warnings"] = pre_run
         annotate_resolution(scene, out_dir, result.summary)
         if plots:
-            from .landslide_plots import plot_valley_results
+            from landsurge.reports.landslide_plots import plot_valley_results
 
             plot_valley_results(out_dir)
             _report(out_dir)
@@ -44,7 +44,7 @@ def run_scene(scene: Scene, out_dir=None, *, progress=None, snapshots=True, plot
     result = Simulation(scene).run(out_dir, progress=progress, snapshots=snapshots, live=live)
     annotate_resolution(scene, out_dir, result.summary)
     if plots:
-        from .probe_plots import plot_probes
+        from landsurge.reports.probe_plots import plot_probes
 
         plot_probes(out_dir)
         _report(out_dir)
@@ -57,7 +57,7 @@ def _report(out_dir) -> None:
     import sys
     import traceback
 
-    from .report import build_case_report
+    from landsurge.reports.report import build_case_report
 
     try:
         build_case_report(out_dir)
@@ -100,7 +100,7 @@ def write_screening(scene: Scene, out_dir) -> dict:
     """screening.json: the empirical impulse-wave estimate of the scene (Heller et al. 2009), written before
     the SPH run so that it exists also when the run fails.  A scene the equations cannot describe gets
     {"error": reason} instead of numbers."""
-    from .screening import screen_scene
+    from landsurge.screening.equations import screen_scene
 
     try:
         result = screen_scene(scene)
@@ -111,9 +111,10 @@ def write_screening(scene: Scene, out_dir) -> dict:
 
 
 def annotate_resolution(scene: Scene, out_dir, summary: dict) -> dict:
-    """Add the run's resolution level, preset and expected errors (landsurge.fidelity) to summary.json."""
-    from .fidelity import expected_errors, level_of, preset_for_level, scene_kind, scene_lengths, solver_differences
-    from .output.files import write_summary_json
+    """Add the run's resolution level, preset and expected errors (landsurge.scenes.fidelity) to summary.json."""
+    from landsurge.scenes.fidelity import (expected_errors, level_of, preset_for_level, scene_kind, scene_lengths,
+                                           solver_differences)
+    from landsurge.output.files import write_summary_json
 
     import numba
 
@@ -141,7 +142,7 @@ def run_screening_only(scene: Scene, out_dir, *, report=True) -> RunResult:
     for an SPH one."""
     import time
 
-    from .output.files import write_summary_json
+    from landsurge.output.files import write_summary_json
 
     start = time.perf_counter()
     screen = write_screening(scene, out_dir)

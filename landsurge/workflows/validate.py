@@ -15,11 +15,11 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-from .output.files import atomic_write_text, read_timeseries
-from .scene import load_scene
-from .validation_data import experiment_series
+from landsurge.output.files import atomic_write_text, read_timeseries
+from landsurge.scenes.schema import load_scene
+from landsurge.scenes.validation_data import experiment_series
 
-STUDIES_DIR = Path(__file__).resolve().parent.parent / "studies"
+STUDIES_DIR = Path(__file__).resolve().parents[2] / "studies"
 H_ZHOU = 0.6
 A_MARTIN_MOYCE = 0.05715
 
@@ -42,7 +42,7 @@ class Measure:
 
 # Buchner's P1 as Adami, Hu & Adams (2012, J. Comput. Phys. 231) placed it: a 0.09 m sensor face whose top is at
 # the experiment's sensor centre (0.160 m), a shift they adopted after Greco, who reported uncertainties in the
-# measured positions.  The validation runs read it beside P1 (README, Validation); the targets stay P1's, the
+# measured positions.  The validation runs read it beside P1 (docs/validation.md, Where the P1 sensor sits); the targets stay P1's, the
 # point at 0.160 m.  It is not in the shipped study, whose probes are the issue's P1, P2 and front.
 ADAMI_P1_PROBE = {"name": "P1_adami", "kind": "pressure", "x_m": 3.22, "y_m": 0.115, "face_m": 0.09,
                   "face_axis": "y"}
@@ -55,7 +55,7 @@ def validation_scene(study: str, overrides=(), path=None):
     path = Path(path) if path is not None else study_path(study)
     if study != "dam_break_zhou":
         return load_scene(path, list(overrides))
-    from .scene import load_yaml_text, scene_from_dict
+    from landsurge.scenes.schema import load_yaml_text, scene_from_dict
 
     data = load_yaml_text(path.read_text())
     data["probes"] = list(data.get("probes") or []) + [dict(ADAMI_P1_PROBE)]
@@ -211,7 +211,7 @@ def measures_for(study: str, out_dir: Path) -> list[Measure]:
     return found
 
 
-# laboratory waves (landsurge.wave_validation): spacings of the full runs and of the quick (CI) set
+# laboratory waves (landsurge.workflows.wave_validation): spacings of the full runs and of the quick (CI) set
 ZHOU_TENG_DX = {"full": 0.005, "quick": 0.0095}
 SYNOLAKIS_DX_OVER_D = {"full": 1.0 / 20.0, "quick": 1.0 / 10.0}
 SYNOLAKIS_HEIGHTS = {"full": (0.3, 0.1, 0.2), "quick": (0.3,)}
@@ -228,7 +228,7 @@ class WaveRun:
 
 def wave_runs(quick: bool) -> list[WaveRun]:
     """The Zhou & Teng slide and the Synolakis run-ups, at the validation spacings (or the quick set's)."""
-    from . import wave_validation as wv
+    from landsurge.workflows import wave_validation as wv
 
     key = "quick" if quick else "full"
     over = ["output.snapshot_interval_s=null"]
@@ -249,7 +249,7 @@ def wave_runs(quick: bool) -> list[WaveRun]:
 
 def wave_figures(out_dir: Path, done: dict[str, Path]) -> list[Path]:
     """The overlay figures of the laboratory-wave runs in ``done`` (folder name -> run folder)."""
-    from . import wave_validation as wv
+    from landsurge.workflows import wave_validation as wv
 
     figures = []
     zt = done.get(wv.ZHOU_TENG)
@@ -276,7 +276,7 @@ def wave_figures(out_dir: Path, done: dict[str, Path]) -> list[Path]:
 def run_validation(out_dir, *, quick=False, presets=("default",), studies=None) -> pd.DataFrame:
     """Run the validation studies for each preset and write validation.md / validation.csv in out_dir: the dam
     breaks and the still tank, then the laboratory waves (default preset), with their overlay figures."""
-    from .runner import run_scene
+    from landsurge.workflows.runner import run_scene
 
     out_dir = Path(out_dir)
     rows = []

@@ -19,8 +19,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .output.files import atomic_path
-from .sph import layout as L
+from landsurge.output.files import atomic_path
+from landsurge.sph import layout as L
 
 # at most this many fluid particles are drawn (a random but fixed subset beyond it)
 MAX_DRAWN = 40_000

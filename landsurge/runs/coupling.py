@@ -18,18 +18,19 @@ import math
 
 import numpy as np
 
-from .landslide.body import SlideBody
-from .landslide.dynamics import SlideDynamics, SlideLoads
-from .landslide.path import GroundPath
-from .landslide.prescribed import PrescribedDynamics, PrescribedMotion
-from .scene import Scene, slide_shape
-from .sph import layout as L
-from .sph.engine import S_PISTON_HELD_STEPS, S_PISTON_X, S_PISTON_X_HIGH, S_PISTON_X_LOW, reset_piston_wave
-from .sph.scheme import build_scheme
-from .sph.solver import WaterSolver
-from .valley import build_valley_particles
+from landsurge.landslide.body import SlideBody
+from landsurge.landslide.dynamics import SlideDynamics, SlideLoads
+from landsurge.landslide.path import GroundPath
+from landsurge.landslide.prescribed import PrescribedDynamics, PrescribedMotion
+from landsurge.scenes.schema import Scene
+from landsurge.scenes.slide import make_body, make_path
+from landsurge.sph import layout as L
+from landsurge.sph.engine import S_PISTON_HELD_STEPS, S_PISTON_X, S_PISTON_X_HIGH, S_PISTON_X_LOW, reset_piston_wave
+from landsurge.sph.scheme import build_scheme
+from landsurge.sph.solver import WaterSolver
+from landsurge.scenes.valley import build_valley_particles
 
-# fluid closer than 0.85 spacings to a wall particle is pushed back (README, Landslides): without it a
+# fluid closer than 0.85 spacings to a wall particle is pushed back (docs/landslides.md): without it a
 # coupled wedge let water 0.65 dx into the ground and 0.9 dx into its own faces at dx = 0.05 m
 VALLEY_CONTACT_DISTANCE_FACTOR = 0.85
 MODE_NAMES = {"computed-empirical": "empirical", "computed-coupled": "coupled"}
@@ -62,17 +63,6 @@ class LoadsTable:
         return SlideLoads(mass_kg=self.mass_kg, **values)
 
 
-def make_path(scene: Scene) -> GroundPath:
-    return GroundPath(scene.valley.model_profile_m, scene.valley.corner_radius_m)
-
-
-def make_body(scene: Scene, path: GroundPath) -> SlideBody:
-    sl = scene.slide
-    return SlideBody(slide_shape(sl), path, kind=sl.kind, density_kgm3=sl.density_kgm3,
-                     water_level_m=scene.valley.water_level_m, water_density_kgm3=scene.water.density_kgm3,
-                     gravity_mps2=scene.gravity_mps2, n_slices=sl.slices)
-
-
 def make_dynamics(scene: Scene, body: SlideBody, path: GroundPath, loads_step_m: float):
     """The slide's equation of motion for the scene's mode, with loads tabulated every ``loads_step_m``."""
     sl = scene.slide
@@ -94,12 +84,12 @@ def expected_slide_speed(scene: Scene, body: SlideBody, path: GroundPath, sample
     """Upper bounds of the slide's speed: ``top`` anywhere and ``impact`` where it first touches the still water,
     and how they were found.
 
-    Computed modes: Koerner's energy line (landsurge.screening.energy_line_speed, v^2 = v0^2 + 2 g (dz - mu dx))
+    Computed modes: Koerner's energy line (landsurge.landslide.dynamics.energy_line_speed, v^2 = v0^2 + 2 g (dz - mu dx))
     of the slide's centroid from its start along the whole path until friction would stop it, without
     buoyancy, drag or the water's force (which only slow it), and at least its initial speed; a slide that
     starts in the water enters at its initial speed.  Prescribed motion: the largest
     speed between the file's samples, for both."""
-    from .screening import energy_line_speed
+    from landsurge.landslide.dynamics import energy_line_speed
 
     sl = scene.slide
     if sl.mode == "prescribed":

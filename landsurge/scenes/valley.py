@@ -13,11 +13,11 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .landslide.body import SlideBody
-from .landslide.path import GroundPath
-from .sph.layout import FLUID, PISTON_BODY, WALL
-from .sph.scheme import Domain
-from .tank import ParticleSet, hydrostatic_density, lattice_block
+from landsurge.landslide.body import SlideBody
+from landsurge.landslide.path import GroundPath
+from landsurge.sph.layout import FLUID, PISTON_BODY, WALL
+from landsurge.sph.scheme import Domain
+from landsurge.scenes.tank import ParticleSet, hydrostatic_density, lattice_block
 
 
 def offset_layers(x, z, nx, nz, distances, spacing):
@@ -271,16 +271,16 @@ def _wave_depth(scene) -> float:
 
 
 def wave_surface(scene, x):
-    """Elevation of the scene's initial wave above the still level at x (landsurge.initial_wave)."""
-    from .initial_wave import surface
+    """Elevation of the scene's initial wave above the still level at x (landsurge.scenes.initial_wave)."""
+    from landsurge.scenes.initial_wave import surface
 
     wave = scene.valley.initial_wave
     return surface(x, wave.height_m, _wave_depth(scene), wave.crest_x_m)
 
 
 def wave_velocity(scene, x, z, path: GroundPath):
-    """(u, w) of the initial wave's water at (x, z) (landsurge.initial_wave.velocity), over the bed under x."""
-    from .initial_wave import velocity
+    """(u, w) of the initial wave's water at (x, z) (landsurge.scenes.initial_wave.velocity), over the bed under x."""
+    from landsurge.scenes.initial_wave import velocity
 
     wave = scene.valley.initial_wave
     profile = scene.valley.model_profile_m

@@ -17,16 +17,16 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .output.files import write_summary_json, write_timeseries
-from .scene import Scene
-from .sph import layout as L
-from .sph.corrections import free_surface_mask
-from .sph.diagnostics import max_fluid_speed, probe_pressure, surface_elevation, total_energy, water_front
-from .sph.engine import S_DT_CAPPED_STEPS, S_DT_MAX_SEEN, S_DT_MIN
-from .sph.scheme import build_scheme
-from .sph.solver import WaterSolver
-from .tank import build_tank_particles
+from landsurge import __version__
+from landsurge.output.files import write_summary_json, write_timeseries
+from landsurge.scenes.schema import Scene
+from landsurge.sph import layout as L
+from landsurge.sph.corrections import free_surface_mask
+from landsurge.sph.diagnostics import max_fluid_speed, probe_pressure, surface_elevation, total_energy, water_front
+from landsurge.sph.engine import S_DT_CAPPED_STEPS, S_DT_MAX_SEEN, S_DT_MIN
+from landsurge.sph.scheme import build_scheme
+from landsurge.sph.solver import WaterSolver
+from landsurge.scenes.tank import build_tank_particles
 
 DIAGNOSTIC_COLUMNS = ("time_s", "dt_s", "step", "max_density_error", "density_error_p99", "energy_J_per_m",
                       "max_speed_mps", "fluid_particles_removed")
@@ -114,7 +114,7 @@ class Simulation:
 
     # ------------------------------------------------------------------ running
     def run(self, out_dir, *, progress: bool | None = None, snapshots: bool = True, live=None) -> RunResult:
-        """Run to the end time and write every result file.  ``live``: a :class:`landsurge.live.LiveView`,
+        """Run to the end time and write every result file.  ``live``: a :class:`landsurge.runs.live.LiveView`,
         updated at each output time and closed at the end; its own time is reported as live_time_s."""
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -131,7 +131,7 @@ class Simulation:
         vtk = None
         next_snapshot = math.inf
         if snapshots and scene.output.snapshot_interval_s:
-            from .output.vtk import VtkSeriesWriter
+            from landsurge.output.vtk import VtkSeriesWriter
             vtk = VtkSeriesWriter(out_dir)
             next_snapshot = 0.0
         show = scene.output.progress if progress is None else progress

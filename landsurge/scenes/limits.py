@@ -14,22 +14,10 @@ solver's arrays, the particle builder's temporaries and the Python-side outputs)
 a valley run keeps until the end (13 bytes per moving particle per frame, twice while frames.npz is written)
 and the memory of the process before it builds anything (Python, numpy, numba's compiled code).
 
-Measured on the project's machine (Linux x86-64, numpy float64), peak RSS of runs at several spacings
-(``python -c ...resource.getrusage...``, slopes between the sizes):
-
-* still tank, 130,032 -> 510,032 particles: 274 -> 477 MB, 534 bytes per particle;
-* reservoir valley (runs of a few steps, so few animation frames), 30,178 -> 176,948 particles: 259 -> 363 MB,
-  703 bytes per particle (the valley builder lays a lattice over the profile's whole bounding box);
-* the same valley to t = 0.2 s with the default 120 frames: 4.1 kB per particle (the frames' 3.1 kB
-  included), without them 0.5 kB;
-* the process before the particles: 205-240 MB (imports, numba's cache, the first compilation).
-
-The solver arrays alone are (N_FIELDS + N_RATES + N_SORTED_FIELDS_GRADIENTS + N_PACK) float64 rows and 7
-int64/float64 vectors per particle: 464 bytes with the current layout (:func:`solver_bytes_per_particle`), 144
-more than when the peaks above were measured (the density-gradient rows, the neighbour lists' reference
-positions and the pair loop's packed copy), which the prices below add; and the Verlet neighbour lists
-(:func:`list_bytes_per_particle`: int32 rows as wide as the solver makes them, 400 bytes at h/dx = 2, 208 at
-h/dx = 1.3), added at the scene's h/dx.
+The prices are the peak resident memory of whole runs at several spacings, with the solver rows added since
+(the solver arrays alone: :func:`solver_bytes_per_particle`; the Verlet lists: :func:`list_bytes_per_particle`,
+added at the scene's h/dx); the measurements behind them are in docs/accuracy.md (How the memory estimate is
+priced).
 """
 from __future__ import annotations
 
@@ -54,7 +42,7 @@ USABLE_FRACTION = 0.8
 
 def solver_bytes_per_particle() -> int:
     """Bytes per particle of the compiled solver's own arrays (landsurge.sph.solver.WaterSolver)."""
-    from .sph import layout as L
+    from landsurge.sph import layout as L
 
     return 8 * (L.N_FIELDS + L.N_RATES + L.N_SORTED_FIELDS_GRADIENTS + L.N_PACK) + 8 * 7  # + kind, body, pid, 2 scratch, work, flags
 
@@ -62,7 +50,7 @@ def solver_bytes_per_particle() -> int:
 def list_bytes_per_particle(h_over_dx: float, particles_per_dx2: float = 1.0) -> float:
     """Bytes per particle of the Verlet lists (int32 rows of the width ``WaterSolver.initial_list_width`` gives,
     and two int32 counts); ``particles_per_dx2``: 1 on a square lattice, 2 on the staggered one."""
-    from .sph.scheme import SKIN_OVER_H
+    from landsurge.sph.scheme import SKIN_OVER_H
 
     width = int(1.3 * math.pi * ((2.0 + SKIN_OVER_H) * h_over_dx) ** 2 * particles_per_dx2) + 16
     return 4.0 * width + 8.0
@@ -105,7 +93,7 @@ def geometry_terms(scene, path=None) -> dict:
         area = sum((b.x_max_m - b.x_min_m) * (b.y_max_m - b.y_min_m) for b in scene.water.blocks)
         return {"kind": "tank", "water_area_m2": area, "wall_length_m": 2.0 * tank.height_m + tank.length_m,
                 "corners": 2, "slide_area_m2": 0.0, "slide_length_m": 0.0}
-    from .landslide.path import GroundPath
+    from landsurge.landslide.path import GroundPath
 
     valley = scene.valley
     # the modelled profile (shorter than profile_m where the valley ends in an absorbing zone)
@@ -118,7 +106,7 @@ def geometry_terms(scene, path=None) -> dict:
     area = sum((x[i + 1] - x[i]) * 0.5 * (depth[i] + depth[i + 1]) for i in range(len(x) - 1))
     slide_area = slide_length = 0.0
     if scene.slide is not None:
-        from .scene import slide_shape
+        from landsurge.scenes.schema import slide_shape
 
         shape = slide_shape(scene.slide)
         slide_area, slide_length = shape.area_m2, shape.length_m
@@ -168,7 +156,7 @@ def finest_dx(scene, budget_bytes: float, path=None, terms=None) -> float:
 
 def check_memory(scene, source: str, path=None, available=None) -> None:
     """Refuse (SceneError naming resolution.dx_m) a scene whose run would not fit in this machine's memory."""
-    from .scene import SceneError
+    from landsurge.scenes.schema import SceneError
 
     available = available_memory_bytes() if available is None else available
     if available is None:

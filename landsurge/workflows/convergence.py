@@ -18,18 +18,16 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional
 
-import click
 import numpy as np
 import pandas as pd
 
-from .output.files import atomic_write_text, read_timeseries, to_json_safe
-from .scene import Scene, SceneError, load_scene
+from landsurge.output.files import atomic_write_text, read_timeseries, to_json_safe
+from landsurge.scenes.schema import Scene, SceneError, load_scene
 
 
 @dataclass(frozen=True)
@@ -62,11 +60,11 @@ def _summary_value(key):
 
 
 def _zhou_measures() -> list[ConvergenceMeasure]:
-    from .validate import front_at, p1_onset, p1_plateau
+    from landsurge.workflows.validate import front_at, p1_onset, p1_plateau
 
     def plateau_exp():
-        from .validation_data import experiment_series
-        from .validate import window_mean
+        from landsurge.scenes.validation_data import experiment_series
+        from landsurge.workflows.validate import window_mean
 
         te, pe = experiment_series("buchner_2002_pressure_P1.csv", "t_sqrt_g_over_H", "p_over_rho_g_H")
         return window_mean(te, pe, 3.3, 5.2)
@@ -82,7 +80,7 @@ def _zhou_measures() -> list[ConvergenceMeasure]:
 
 
 def _martin_moyce_measures() -> list[ConvergenceMeasure]:
-    from .validate import martin_moyce_deviation
+    from landsurge.workflows.validate import martin_moyce_deviation
 
     # the experiment is the reference: its "value" is the deviation itself and the error is that deviation
     return [ConvergenceMeasure("front_deviation", "front mean relative deviation from Table 2, T 0.8-3.0", "-",
@@ -213,8 +211,8 @@ def _finished_same(run_dir: Path, scene: Scene) -> Optional[dict]:
 def run_convergence(scene_file, out_dir=None, *, levels=4, dx_coarse=None, overrides=(), force=False,
                     plots=True, progress=True, echo=print) -> dict:
     """Run the levels (reusing finished ones), analyse, and write convergence.csv/.xlsx/.json/.md/.png."""
-    from .fidelity import level_of, scene_kind, scene_lengths
-    from .runner import run_scene
+    from landsurge.scenes.fidelity import level_of, scene_kind, scene_lengths
+    from landsurge.workflows.runner import run_scene
 
     base = load_scene(scene_file, list(overrides))
     if levels < 2:
@@ -267,7 +265,7 @@ def run_convergence(scene_file, out_dir=None, *, levels=4, dx_coarse=None, overr
                     echo(f"  {m.key}: not measured ({type(err).__name__}: {err})")
         rows.append(row)
     rows, summaries = analyse(rows, measures)
-    from .fidelity import preset_for_level
+    from landsurge.scenes.fidelity import preset_for_level
 
     for row in rows:
         row["preset"] = preset_for_level(row["level"]) or ""
@@ -284,7 +282,7 @@ def _machine() -> str:
     import os
     import platform
 
-    from .batch import available_cores
+    from landsurge.workflows.batch import available_cores
 
     return f"{platform.machine()}, {available_cores()} cores, {os.cpu_count()} CPUs, {platform.python_version()}"
 
@@ -314,7 +312,7 @@ def order_table(result: dict) -> pd.DataFrame:
 
 
 def write_outputs(out_dir: Path, result: dict) -> None:
-    from .output.files import atomic_path
+    from landsurge.output.files import atomic_path
 
     levels, orders = level_table(result), order_table(result)
     with atomic_path(out_dir / "convergence.csv") as tmp:
@@ -451,30 +449,3 @@ def plot_convergence(result: dict, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
-
-
-# ----------------------------------------------------------------------------- command line
-@click.command("convergence")
-@click.argument("scene_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--levels", default=4, show_default=True, type=click.IntRange(2, 8), help="number of spacings")
-@click.option("--dx-coarse", "dx_coarse", type=float, default=None,
-              help="spacing of the coarsest level in metres (default: the scene's dx is the finest level)")
-@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="result folder (default reports/convergence/<scene name>/)")
-@click.option("--set", "assignments", multiple=True, metavar="KEY=VALUE", help="override a scene field")
-@click.option("--force", is_flag=True, help="rerun levels that already have a finished run")
-@click.option("--plots/--no-plots", default=True, help="plots and report.pdf of each level's run")
-@click.option("--progress/--no-progress", default=True)
-def convergence_command(scene_file, levels, dx_coarse, out_dir, assignments, force, plots, progress):
-    """Run SCENE_FILE at LEVELS successively halved spacings; write convergence.csv/.xlsx/.json/.md/.png."""
-    try:
-        result = run_convergence(scene_file, out_dir, levels=levels, dx_coarse=dx_coarse, overrides=assignments,
-                                 force=force, plots=plots, progress=progress, echo=click.echo)
-    except SceneError as err:
-        click.echo(f"error: {err}", err=True)
-        sys.exit(2)
-    out = Path(out_dir) if out_dir is not None else Path("reports") / "convergence" / result["scene"]
-    click.echo(markdown(result))
-    click.echo(f"written: {out / 'convergence.csv'}, convergence.xlsx, convergence.json, convergence.md, convergence.png")
-    if any(lv.get("status") != "ok" for lv in result["levels"]):
-        sys.exit(1)

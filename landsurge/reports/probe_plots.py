@@ -6,10 +6,10 @@ import math
 from pathlib import Path
 
 
-from .output.files import read_timeseries
-from .output.plots import plot_probe
-from .scene import Scene
-from .validation_data import experiment_series
+from landsurge.output.files import read_timeseries
+from landsurge.reports.plots import plot_probe
+from landsurge.scenes.schema import Scene
+from landsurge.scenes.validation_data import experiment_series
 
 
 def scalings(exp, scene: Scene):

@@ -11,8 +11,8 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .output.files import atomic_path
-from .scene import Scene
+from landsurge.output.files import atomic_path
+from landsurge.scenes.schema import Scene
 
 DPI = 150
 
@@ -39,7 +39,7 @@ def _series_plot(t, ys, labels, ylabel, title, path):
 
 
 def _ground(scene: Scene):
-    from .landslide.path import GroundPath
+    from landsurge.landslide.path import GroundPath
 
     path = GroundPath(scene.valley.model_profile_m, scene.valley.corner_radius_m)
     _, x, z, _, _ = path.sample(max(path.length_m / 2000.0, 1e-3))
@@ -194,7 +194,7 @@ def _label_offsets(fig, labels, gap_pt=1.0):
 def plot_slide_path(scene, sl, path_png):
     """The slide's outline at six times over the run on the valley, to scale, each with its time; labels that
     would overlap (a slide that slows down or stops) are lifted clear of each other, with a leader line."""
-    from .coupling import make_body
+    from landsurge.scenes.slide import make_body
 
     path, gx, gz = _ground(scene)
     body = make_body(scene, path)
@@ -251,7 +251,7 @@ def snapshot_figure(scene, data, *, vmax=None, spacing=None) -> Figure:
     """One snapshot as a figure: the water coloured by speed on the shared scale ``vmax`` (m/s; the snapshot's
     own largest speed when None), the slide, the ground and the free surface, to scale, as on the report's
     snapshot pages; the colour bar as tall as the plot."""
-    from .report import _surface, _valley_limits, draw_particles
+    from landsurge.reports.report import _surface, _valley_limits, draw_particles
 
     spacing = float(spacing or scene.resolution.dx_m)
     fig = Figure(figsize=(8.0, 3.6), dpi=DPI)

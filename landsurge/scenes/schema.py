@@ -79,7 +79,7 @@ class DiffusionConfig(Strict):
     walls: bool = Field(False, description="the diffusion also between fluid and Adami dummy wall particles, with "
                         "the density of their extrapolated pressure (not with dynamic or Lennard-Jones walls); "
                         "False (the default): between fluid particles only; True lowers impact density errors "
-                        "but makes still water drift (README, Validation)")
+                        "but makes still water drift (docs/decisions.md, Density diffusion across the walls)")
 
 
 class ReinitConfig(Strict):
@@ -182,7 +182,7 @@ class AbsorbingEndConfig(Strict):
     @property
     def damped(self) -> bool:
         """Whether the sponge layer is on: always for a fixed end wall; for a piston only with an explicit rate
-        (the piston alone absorbs better: README, "Model only what a scene needs")."""
+        (the piston alone absorbs better: docs/method.md, An absorbing far end)."""
         return not self.active or self.damping_rate_per_s is not None
 
     @property
@@ -306,7 +306,7 @@ class ResolutionConfig(Strict):
     dx_m: Optional[float] = Field(None, gt=0.0, le=100.0, description="particle spacing (or give fidelity)")
     fidelity: Optional[Literal["screening", "draft", "standard", "fine"]] = Field(
         None, description="a named resolution instead of dx_m: dx = min(H/40, T/10) / r with r = 0.5 (draft), "
-        "1 (standard), 2 (fine); screening: the empirical equations only, no SPH (see landsurge.fidelity)")
+        "1 (standard), 2 (fine); screening: the empirical equations only, no SPH (see landsurge.scenes.fidelity)")
 
     @model_validator(mode="after")
     def _one_of(self):
@@ -577,7 +577,7 @@ def _unknown_key_message(loc) -> str:
 
 def _allowed_range(loc) -> str:
     """' (allowed 100 <= value <= 20000 kg/m^3)' from the bounds of the field at ``loc``; '' without bounds."""
-    from .table import bounds_text, unit_of
+    from landsurge.scenes.fields import bounds_text, unit_of
 
     field = _field_at(loc)
     if field is None:
@@ -776,9 +776,9 @@ def _validated_scene(data: dict, source: str) -> Scene:
 
 
 def resolve_fidelity(scene: Scene, source: str) -> Scene:
-    """A named fidelity becomes a spacing: dx = min(H/40, T/10) / r (``landsurge.fidelity``); screening keeps
+    """A named fidelity becomes a spacing: dx = min(H/40, T/10) / r (``landsurge.scenes.fidelity``); screening keeps
     the draft spacing for the geometry checks (it runs no SPH)."""
-    from .fidelity import PRESET_LEVELS, dx_for_level, scene_lengths
+    from landsurge.scenes.fidelity import PRESET_LEVELS, dx_for_level, scene_lengths
 
     name = scene.resolution.fidelity
     if name == "screening" and scene.slide is None:
@@ -820,7 +820,7 @@ def scene_file_data(path) -> dict:
 
 def check_geometry(scene: Scene, source: str) -> None:
     """Water inside the tank, probes inside, and a spacing fine enough for every water block."""
-    from .limits import check_memory
+    from landsurge.scenes.limits import check_memory
 
     tank = scene.tank
     dx = scene.resolution.dx_m
@@ -912,7 +912,7 @@ class ValleyRanges:
 def valley_ranges(scene: Scene, path=None, shape=None) -> ValleyRanges:
     """The geometric ranges of a valley scene (``path``: its GroundPath, ``shape``: its slide's SlideShape,
     built here when not given)."""
-    from .landslide.path import GroundPath
+    from landsurge.landslide.path import GroundPath
 
     valley = scene.valley
     if path is None:
@@ -932,8 +932,8 @@ def valley_ranges(scene: Scene, path=None, shape=None) -> ValleyRanges:
 def check_valley(scene: Scene, source: str) -> None:
     """Profile usable as a path, water held between its banks, slide on the profile and resolvable, and a
     prescribed-motion file that reads and keeps the slide on the profile."""
-    from .landslide.path import GroundPath, PathError
-    from .limits import check_memory
+    from landsurge.landslide.path import GroundPath, PathError
+    from landsurge.scenes.limits import check_memory
 
     valley = scene.valley
     dx = scene.resolution.dx_m
@@ -986,7 +986,7 @@ def check_valley(scene: Scene, source: str) -> None:
                          f"time.t_end_s = {scene.time.t_end_s} s (allowed 0 < output_interval_s <= t_end_s)")
     wave = valley.initial_wave
     if wave is not None:
-        from .initial_wave import placement_problem
+        from landsurge.scenes.initial_wave import placement_problem
 
         problem = placement_problem(valley.model_profile_m, valley.water_level_m, wave.height_m, wave.crest_x_m)
         if problem:
@@ -1034,7 +1034,7 @@ def check_prescribed_file(slide: SlideConfig, ranges: ValleyRanges, source: str)
     """The prescribed-motion file exists, reads as a motion (its columns, numbers, increasing times) and keeps
     the slide on the profile; any problem is a SceneError naming the scene, the field and the file's row or
     column, so that a run never starts (and writes nothing) with a file it cannot use."""
-    from .landslide.prescribed import PrescribedMotion
+    from landsurge.landslide.prescribed import PrescribedMotion
 
     spec = slide.prescribed
     where = f"{source}: field slide.prescribed.file"
@@ -1045,7 +1045,7 @@ def check_prescribed_file(slide: SlideConfig, ranges: ValleyRanges, source: str)
         motion = PrescribedMotion.from_file(p, spec.time_column, spec.position_column, spec.stop_duration_s)
     except ValueError as err:
         raise SceneError(f"{where}: {err}") from None
-    # the file gives the distance travelled from slide.start_s_m (landsurge.coupling.make_dynamics)
+    # the file gives the distance travelled from slide.start_s_m (landsurge.runs.coupling.make_dynamics)
     travel = motion.positions_m
     rows = motion.rows
     low, high = int(travel.argmin()), int(travel.argmax())
@@ -1067,7 +1067,7 @@ def check_prescribed_file(slide: SlideConfig, ranges: ValleyRanges, source: str)
 
 
 def slide_shape(slide: SlideConfig):
-    from .landslide.body import SlideShape
+    from landsurge.landslide.body import SlideShape
 
     if slide.shape == "rectangle":
         return SlideShape.rectangle(slide.length_m, slide.thickness_m)

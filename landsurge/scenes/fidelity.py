@@ -7,7 +7,7 @@ A scene's resolution is one number here, the **resolution level** r: the particl
     dx(r) = min(H / 40, T / 10) / r        r(dx) = min(H / 40, T / 10) / dx
 
 Presets: ``draft`` r = 0.5, ``standard`` r = 1, ``fine`` r = 2, and ``screening`` (the empirical equations of
-:mod:`landsurge.screening`, no SPH).  Halving dx doubles r and costs about 8 times as much in 2D (4 times
+:mod:`landsurge.screening.equations`, no SPH).  Halving dx doubles r and costs about 8 times as much in 2D (4 times
 the particles, twice the steps).
 
 The expected error of a run at level r is read from the convergence study of the reference scene of its kind
@@ -48,7 +48,7 @@ def scene_lengths(scene) -> tuple[float, Optional[float]]:
     """(water depth H, slide thickness T or None) of a validated scene."""
     thickness = None
     if scene.slide is not None:
-        from .scene import slide_shape
+        from landsurge.scenes.schema import slide_shape
 
         thickness = float(slide_shape(scene.slide).thickness_m)
     return float(scene.water_depth_m), thickness

@@ -1,6 +1,6 @@
 """Batch studies: one scene run per row of a case table, in parallel, with a summary table.
 
-``landsurge batch TABLE.xlsx`` reads the table (:mod:`landsurge.table`), builds and validates every
+``landsurge batch TABLE.xlsx`` reads the table (:mod:`landsurge.workflows.table`), builds and validates every
 row's scene before anything runs (a bad row is reported with its spreadsheet row number, column and
 reason, and marked failed), then runs the valid cases in parallel: on local worker processes
 (:class:`concurrent.futures.ProcessPoolExecutor`, the default) or on a running Dask cluster
@@ -46,11 +46,9 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-import click
-
-from .output.files import atomic_write_text, to_json_safe, write_summary_json
-from .table import (ALIASES, BLANK, CASE_ID, CaseTable, TableError, coerce_cell, lookup, read_case_table,
-                    settable_columns, write_template, write_workbook, yaml_value)
+from landsurge.output.files import CASE_INPUTS_FILE, atomic_write_text, to_json_safe, write_summary_json
+from landsurge.workflows.table import (BLANK, CASE_ID, CaseTable, TableError, coerce_cell, lookup, read_case_table,
+                                       settable_columns, write_workbook, yaml_value)
 
 # ----------------------------------------------------------------------------- summary columns
 RUN_COLUMNS = ["status", "scene_hash", "n_fluid_particles", "dx_m", "run_time_s", "compile_time_s",
@@ -59,7 +57,7 @@ RESULT_COLUMNS = ["max_slide_speed_mps", "time_of_max_slide_speed_s", "impact_sp
                   "max_wave_amplitude_m", "x_of_max_wave_amplitude_m", "time_of_max_wave_amplitude_s",
                   "max_wave_height_m", "max_wave_height_gauge", "max_runup_m", "runup_status", "time_of_max_runup_s",
                   "max_water_speed_mps", "max_density_error", "fluid_particles_inside_slide"]
-# summary column -> key of landsurge.screening.screen_scene's result
+# summary column -> key of landsurge.screening.equations.screen_scene's result
 SCREEN_COLUMNS = {
     "screen_P": "P",
     "screen_impact_speed_mps": "impact_speed_mps",
@@ -109,7 +107,7 @@ COLUMN_MEANINGS = {
                             "bulk speed beside it)", "m/s"),
     "max_density_error": ("largest relative density deviation of the water (compressibility check)", "-"),
     "fluid_particles_inside_slide": ("most water particles found inside the slide at once (should be 0)", "-"),
-    "screen_P": ("impulse product parameter P of the empirical screening (landsurge.screening)", "-"),
+    "screen_P": ("impulse product parameter P of the empirical screening (landsurge.screening.equations)", "-"),
     "screen_impact_speed_mps": ("slide impact speed of the screening", "m/s"),
     "screen_wave_height_max_m": ("largest wave height predicted by the screening", "m"),
     "screen_amplitude_max_m": ("largest wave amplitude predicted by the screening", "m"),
@@ -167,9 +165,9 @@ class Case:
 
 
 def _screening_function():
-    """``landsurge.screening.screen_scene`` when that module exists, else None."""
+    """``landsurge.screening.equations.screen_scene`` when that module exists, else None."""
     try:
-        from .screening import screen_scene
+        from landsurge.screening.equations import screen_scene
     except (ImportError, AttributeError):
         return None
     return screen_scene
@@ -201,7 +199,7 @@ def _error_columns(message: str, labels: list[str], paths: list[str]) -> list[st
 def prepare_cases(table: CaseTable, out_dir: Path) -> list[Case]:
     """Build every row's scene (base scene + the row's cells); a row whose scene does not build is kept
     with its error (row number, column, reason) and no scene."""
-    from .scene import SceneError, load_scene
+    from landsurge.scenes.schema import SceneError, load_scene
 
     specs = settable_columns()
     base_data: dict[Path, Optional[dict]] = {}
@@ -277,10 +275,10 @@ def estimated_cost(scene) -> float:
 
 def memory_limited_workers(scenes, n_workers: int, available: Optional[float] = None) -> tuple[int, Optional[str]]:
     """The most workers, at most ``n_workers``, whose cases fit in memory together: any cases may run at once,
-    so the ``k`` largest estimated peaks (:func:`landsurge.limits.estimate`) must fit together in the share of
+    so the ``k`` largest estimated peaks (:func:`landsurge.scenes.limits.estimate`) must fit together in the share of
     the available memory that one run may use.  One worker always runs (each case alone was checked against
     the machine when its scene was loaded).  Returns (workers, the reason when fewer than asked, else None)."""
-    from . import limits
+    from landsurge.scenes import limits
 
     available = limits.available_memory_bytes() if available is None else available
     if available is None or n_workers <= 1 or not scenes:
@@ -326,7 +324,6 @@ def _set_numba_threads(requested: Optional[int]) -> int:
 
 
 #: written into a case folder by the batch before the run: the case id and the inputs its table row set
-CASE_INPUTS_FILE = "case_inputs.json"
 _CASE_FILES = {"scene.json", "summary.json", "error.txt", "case.json", CASE_INPUTS_FILE}
 
 
@@ -361,8 +358,8 @@ def run_case(scene: dict, out_dir: str, *, case_id: Optional[str] = None, progre
         if case_inputs is not None:
             write_summary_json(out / CASE_INPUTS_FILE, case_inputs)
         result["numba_threads"] = _set_numba_threads(numba_threads)
-        from .runner import run_scene
-        from .scene import Scene
+        from landsurge.workflows.runner import run_scene
+        from landsurge.scenes.schema import Scene
 
         model = Scene.model_validate(scene)
         run = run_scene(model, out, progress=progress, snapshots=snapshots, plots=plots)
@@ -793,7 +790,7 @@ def run_batch(table_path, out_dir=None, *, workers: Optional[int] = None, schedu
 def _batch_report(out_dir: Path, echo) -> None:
     """The batch's report.pdf; a report that cannot be built never loses the batch's results (the reason is
     printed and written to report_error.txt; `landsurge report DIR` retries)."""
-    from .report import build_batch_report
+    from landsurge.reports.report import build_batch_report
 
     try:
         path = build_batch_report(out_dir)
@@ -802,73 +799,3 @@ def _batch_report(out_dir: Path, echo) -> None:
     except Exception as err:
         atomic_write_text(out_dir / "report_error.txt", traceback.format_exc())
         echo(f"warning: batch report not built ({type(err).__name__}: {err}); see {out_dir / 'report_error.txt'}")
-
-
-# ----------------------------------------------------------------------------- command line
-def _fail(message: str, code: int = 2):
-    click.echo(f"error: {message}", err=True)
-    sys.exit(code)
-
-
-@click.command("batch")
-@click.argument("table", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="batch folder (default reports/<table stem>/)")
-@click.option("--workers", type=click.IntRange(min=1), default=None,
-              help="cases run at once (default: the number of cores; with --scheduler: the cluster's threads)")
-@click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="run on a running Dask cluster, e.g. tcp://10.0.0.5:8786 (needs a shared file system)")
-@click.option("--progress/--no-progress", default=True, help="show the batch bar and the per-case solver bars")
-@click.option("--plots/--no-plots", default=True,
-              help="write each case's PNG figures and report.pdf, and the batch report.pdf")
-@click.option("--force", is_flag=True, help="rerun every case, even the unchanged ones")
-def batch_command(table, out_dir, workers, scheduler, progress, plots, force):
-    """Run every row of TABLE (.xlsx or .csv) as a case; summary.csv/.xlsx in the batch folder.
-
-    The table has a case_id column, a base scene (a base_scene column, or a 'settings' sheet with a
-    'base_scene | path' row; relative to the table's folder) and one column per scene field to vary,
-    named by its dotted path (slide.friction_angle_deg, valley.water_level_m, ...) or an alias
-    (dx_m, t_end_s, water.level_m).  Empty cells keep the base scene's value.  Unchanged cases that
-    ended ok are skipped on a rerun.  Exit code 0: all ok; 1: a case failed; 2: table error.
-    """
-    previous = None
-    if hasattr(signal, "SIGTERM"):
-        def _terminate(signum, frame):
-            raise KeyboardInterrupt
-
-        try:
-            previous = signal.signal(signal.SIGTERM, _terminate)
-        except ValueError:  # not the main thread
-            previous = None
-    try:
-        result = run_batch(table, out_dir, workers=workers, scheduler=scheduler, progress=progress, plots=plots,
-                           force=force, echo=click.echo)
-    except TableError as err:
-        _fail(str(err))
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
-    if result.interrupted:
-        sys.exit(130)
-    sys.exit(result.exit_code)
-
-
-@click.command("template")
-@click.argument("scene_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.argument("table_file", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--force", is_flag=True, help="overwrite TABLE_FILE if it exists")
-def template_command(scene_file, table_file, force):
-    """Write a case table (TABLE_FILE, .xlsx) for SCENE_FILE: sheet 'cases' with one example row of the
-    scene's values, 'columns' documenting every settable column, 'settings' with the base scene."""
-    from .scene import SceneError
-
-    if table_file.exists() and not force:
-        _fail(f"{table_file} exists (use --force to overwrite it)")
-    if table_file.suffix.lower() not in (".xlsx", ".csv"):
-        _fail(f"{table_file}: the table must be .xlsx (or .csv)")
-    try:
-        write_template(scene_file, table_file)
-    except SceneError as err:
-        _fail(str(err))
-    click.echo(f"template: {table_file} (sheets cases, columns, settings; base scene {scene_file}); "
-               f"aliases: {', '.join(f'{k} = {v}' for k, v in ALIASES.items())}")

@@ -2,7 +2,7 @@
 and the run-up and surface profiles of a solitary wave on a plane beach (Synolakis 1987).
 
 Each measure is a function of a run's result files, shared by ``landsurge validate`` and the tests, as for the
-dam breaks (landsurge.validate).  The measured records are the NTHMP benchmark files shipped in
+dam breaks (landsurge.workflows.validate).  The measured records are the NTHMP benchmark files shipped in
 landsurge/data/validation with their source headers.
 """
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .validation_data import dataset_path
+from landsurge.scenes.validation_data import dataset_path
 
 ZHOU_TENG = "submarine_slide_zhou_teng"
 SYNOLAKIS = "solitary_runup_synolakis"
@@ -23,7 +23,7 @@ G = 9.81
 
 def run_scene_of(run_dir):
     """The scene a run ran (its scene.json: the resolved scene, spacing and fidelity both given)."""
-    from .scene import Scene
+    from landsurge.scenes.schema import Scene
 
     return Scene.model_validate(json.loads((Path(run_dir) / "scene.json").read_text()))
 
@@ -131,7 +131,7 @@ def rms_over_height(t_sim, e_sim, t_exp, e_exp, window=ZT_WINDOW_S) -> float:
 def zhou_teng_measures(frame: pd.DataFrame, study=ZHOU_TENG, tol: Tolerances = ZT_TARGETS) -> list:
     """The leading waves at g1 and g2 against the measured records (amplitudes, times, intervals), the constant
     time shift that best overlays each gauge, and each gauge's RMS difference over 0-2 s."""
-    from .validate import Measure
+    from landsurge.workflows.validate import Measure
 
     exp = zhou_teng_gauges()
     t = frame["time_s"].to_numpy()
@@ -179,8 +179,8 @@ def zhou_teng_measures(frame: pd.DataFrame, study=ZHOU_TENG, tol: Tolerances = Z
 def zhou_teng_variant(depth_m: float | None = None, stop_duration_s: float | None = None, overrides=(), path=None):
     """The Zhou & Teng scene with another still-water depth beyond the incline (the incline and everything on it
     unchanged: the flat bed moves down) or another stopping time: the two choices the paper leaves open."""
-    from .scene import scene_file_data, scene_from_dict
-    from .validate import study_path
+    from landsurge.scenes.schema import scene_file_data, scene_from_dict
+    from landsurge.workflows.validate import study_path
 
     path = Path(path) if path is not None else study_path(ZHOU_TENG)
     data = scene_file_data(path)
@@ -289,9 +289,9 @@ def solitary_crest_offset_m(h_over_d: float, depth_m: float) -> float:
 def synolakis_scene(h_over_d: float, overrides=(), path=None):
     """The shipped Synolakis scene with a wave of height H/d: the crest L before the toe, as the benchmark places
     it, and the flat bed lengthened where the wave's extent would reach the left wall."""
-    from .initial_wave import half_extent_m
-    from .scene import load_scene, scene_file_data, scene_from_dict
-    from .validate import study_path
+    from landsurge.scenes.initial_wave import half_extent_m
+    from landsurge.scenes.schema import load_scene, scene_file_data, scene_from_dict
+    from landsurge.workflows.validate import study_path
 
     path = Path(path) if path is not None else study_path(SYNOLAKIS)
     base = load_scene(path, list(overrides))
@@ -367,7 +367,7 @@ def synolakis_profile_rms(run_dir, h_over_d: float, geo: BeachGeometry) -> dict[
 def synolakis_measures(run_dir, h_over_d: float, study=SYNOLAKIS) -> list:
     """R/d against the measured run-up at this H/d; at H/d = 0.3 and 0.0185 also the profiles' RMS errors (targets
     at 0.3, reported at 0.0185, a resolution limit)."""
-    from .validate import Measure
+    from landsurge.workflows.validate import Measure
 
     run_dir = Path(run_dir)
     summary = json.loads((run_dir / "summary.json").read_text())
@@ -475,7 +475,7 @@ def screening_comparison(run_dir) -> pd.DataFrame:
     reached (so that a difference of the slide's speed is told apart from one of the wave)."""
     import dataclasses
 
-    from .screening import scene_inputs, screen
+    from landsurge.screening.equations import scene_inputs, screen
 
     run_dir = Path(run_dir)
     summary = json.loads((run_dir / "summary.json").read_text())

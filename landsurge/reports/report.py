@@ -19,7 +19,6 @@ import re
 import textwrap
 from pathlib import Path
 
-import click
 import matplotlib
 import matplotlib.cm
 import matplotlib.ticker
@@ -33,12 +32,12 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
-from .landslide_plots import (SPEED_CMAP, SPEED_PERCENTILE, _draw_valley, _ground, _save, colorbar_beside,
-                              run_speed_scale, speed_label)
-from .output.files import atomic_path
-from .scene import Scene
-from .surface import free_surface_lines
-from .wave_records import PEAK_AT_END_FRACTION
+from landsurge.reports.landslide_plots import (SPEED_CMAP, SPEED_PERCENTILE, _draw_valley, _ground, _save,
+                                               colorbar_beside, run_speed_scale, speed_label)
+from landsurge.output.files import atomic_path
+from landsurge.scenes.schema import Scene
+from landsurge.runs.surface import free_surface_lines
+from landsurge.runs.wave_records import PEAK_AT_END_FRACTION
 
 PAGE = (11.69, 8.27)            # A4 landscape, inches
 CONTENT = (0.05, 0.075, 0.97, 0.895)   # left, bottom, right, top of a page's content (figure fraction)
@@ -51,7 +50,7 @@ GROUND_LINE = "#6b5a3e"
 SNAPSHOTS_PER_PAGE = 3
 WATER_ALPHA_LIGHT = 0.9  # the water of the snapshot pages: the surface line reads over it, the speeds apart
 # density-error warnings: the largest |rho/rho0 - 1| of a run above the bound the default preset is validated to
-# (README "Validation"), or the bulk (99th percentile over the water at an output) above the weakly compressible
+# (docs/validation.md), or the bulk (99th percentile over the water at an output) above the weakly compressible
 # design target of 1 % (c0 >= 10 x the fastest flow, Monaghan 1994); a lone impact spike above 1 % is neither
 DENSITY_ERROR_LIMIT = 0.03
 DENSITY_ERROR_BULK_LIMIT = 0.01
@@ -265,8 +264,8 @@ def _note(fig, text, y=0.5):
 # ----------------------------------------------------------------------------- reading a result folder
 def _batch_case_inputs(folder: Path):
     """The case id and the inputs its table row set, as a batch writes them into a case folder before the run
-    (landsurge.batch.CASE_INPUTS_FILE); None for a case run on its own or an unreadable file."""
-    from .batch import CASE_INPUTS_FILE
+    (landsurge.output.files.CASE_INPUTS_FILE); None for a case run on its own or an unreadable file."""
+    from landsurge.output.files import CASE_INPUTS_FILE
 
     path = Path(folder) / CASE_INPUTS_FILE
     try:
@@ -511,7 +510,7 @@ def _field_le(field):
 def sound_speed_advice(scene, summary, err) -> str:
     """How far to raise the sound speed to bring a density error ``err`` to DENSITY_ERROR_TARGET, on the
     first-order (water-hammer) scaling d rho / rho ~ v / c0, which the Zhou dam break's impacts followed or beat
-    (README, Validation).  Names the setting that gives it: the rule's coefficient (c0 = sqrt(k g H), so k
+    (docs/validation.md, Impact density errors and the sound speed).  Names the setting that gives it: the rule's coefficient (c0 = sqrt(k g H), so k
     scales as c0^2) or the explicit c0."""
     factor = err / DENSITY_ERROR_TARGET
     c0 = _get(summary, "c0_mps")
@@ -534,7 +533,7 @@ def sound_speed_advice(scene, summary, err) -> str:
             text += f" (above the {c0_max:g} m/s that solver.eos.c0_mps allows)"
     return (text + f", which takes {factor:.2f} times as long and should bring it to about "
             f"{_pct(DENSITY_ERROR_TARGET)}: impact errors fell at least as 1/c0 in the Zhou validation (not always at a "
-            "sharp corner the water leaves: README, Stability); a finer spacing does not lower it")
+            "sharp corner the water leaves: docs/accuracy.md, Stability at the extremes); a finer spacing does not lower it")
 
 
 def _warnings(case):
@@ -682,7 +681,7 @@ def _title_page(case):
             rows = _tank_key_rows(case)
             y = _table(fig, 0.05, y - 0.03, [0.35, 0.2, 0.35], ["Quantity", "value", "note"], rows,
                        fontsize=9.5, aligns=["left", "right", "left"])
-        from .fidelity import accuracy_lines
+        from landsurge.scenes.fidelity import accuracy_lines
 
         screening_only = case.scene.resolution.fidelity == "screening"
         if not screening_only and tight < 2:
@@ -866,7 +865,7 @@ def _draw_scene(case):
             path, gx, gz = _ground(sc)
             _draw_valley(ax, sc, gx, gz)
             if sc.slide is not None:
-                from .coupling import make_body
+                from landsurge.scenes.slide import make_body
 
                 body = make_body(sc, path)
                 ox, oz = body.outline(sc.slide.start_s_m, 8)
@@ -1216,7 +1215,7 @@ def _validity_name(key):
 def _outside_texts(scr):
     """The inputs that put the screening outside its validity ranges (those that decide it), each with its value
     and the bound it crosses in digits that show the difference: ['F = 0.523 < 0.86', 'α = 20 < 30', ...]."""
-    from .screening import outside_text
+    from landsurge.screening.equations import outside_text
 
     return [outside_text(k, v, name=_VALIDITY_SYMBOLS.get(k, k)) for k, v in (scr.get("validity") or {}).items()
             if isinstance(v, dict) and _counted(v) and not v.get("inside", True)]
@@ -1224,7 +1223,7 @@ def _outside_texts(scr):
 
 def _validity_value(v):
     """A validity entry's value; outside its range, in the digits that show how it differs from the bound."""
-    from .screening import distinct_digits
+    from landsurge.screening.equations import distinct_digits
 
     value = _get(v, "value")
     lo, hi = (list(v.get("range") or [None, None]) + [None, None])[:2]
@@ -1802,7 +1801,7 @@ def _input_text(value) -> str:
         return f"{value:.6g}"
     if isinstance(value, str):
         return value
-    from .table import yaml_value
+    from landsurge.scenes.fields import yaml_value
 
     text = yaml_value(value)
     return text if len(text) <= 60 else text[:57] + "..."
@@ -2178,7 +2177,7 @@ def _draw_amplitude_vs_impact(table, colour, name, unit, formula, inputs):
         colour = pd.to_numeric(colour[okmask], errors="coerce")
         clabel = f"{name} {formula} ({unit})" if formula else f"{name} ({unit})"
     elif inputs and len(ok) and _numeric(ok[inputs[0][1]]) is not None:
-        from .table import unit_of
+        from landsurge.scenes.fields import unit_of
 
         colour, name, formula = pd.to_numeric(ok[inputs[0][1]], errors="coerce"), inputs[0][1], ""
         unit = unit_of(inputs[0][0])
@@ -2331,28 +2330,3 @@ def build_batch_report(batch_dir) -> Path:
                           lambda fig: graphics.place(fig, CONTENT, _draw_screen_vs_sph(table), "screening_vs_sph.png"))
         pdf = pages.write(batch_dir / "report.pdf", subject=f"batch {name}")
     return pdf
-
-
-# ----------------------------------------------------------------------------- command line
-@click.command("report")
-@click.argument("result_dir", type=click.Path(file_okay=False, path_type=Path))
-@click.option("--no-animation", is_flag=True, help="skip the particle animation (case folders)")
-def report_command(result_dir, no_animation):
-    """Rebuild the PDF report of a case folder (summary.json + scene.json) or of a batch folder (batch.json)
-    from its result files, without rerunning anything."""
-    import sys
-
-    result_dir = Path(result_dir)
-    if (result_dir / "batch.json").is_file():
-        if not (result_dir / "summary.csv").is_file():
-            click.echo(f"error: {result_dir} is a batch folder without summary.csv (no case has finished yet)",
-                       err=True)
-            sys.exit(2)
-        pdf = build_batch_report(result_dir)
-    elif (result_dir / "summary.json").is_file() and (result_dir / "scene.json").is_file():
-        pdf = build_case_report(result_dir, animation=not no_animation)
-    else:
-        click.echo(f"error: {result_dir} is neither a case result folder (summary.json and scene.json) nor a "
-                   "batch folder (batch.json and summary.csv)", err=True)
-        sys.exit(2)
-    click.echo(f"report: {pdf}")

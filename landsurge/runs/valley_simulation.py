@@ -14,14 +14,14 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
-from .coupling import CoupledLandslide
-from .output.files import atomic_path, atomic_write_text, write_summary_json, write_timeseries
-from .scene import Scene
-from .simulation import DIAGNOSTIC_COLUMNS, RunResult, Simulation, _progress_bar, divergence_status
-from .sph import layout as L
-from .sph.checks import count_fluid_in_cells, count_fluid_in_polygon
-from .wave_records import DEFINITION as WAVE_HEIGHT_DEFINITION
-from .wave_records import PEAK_AT_END_FRACTION, RUNUP_STATUS, highest_wave
+from landsurge.runs.coupling import CoupledLandslide
+from landsurge.output.files import atomic_path, atomic_write_text, write_summary_json, write_timeseries
+from landsurge.scenes.schema import Scene
+from landsurge.runs.simulation import DIAGNOSTIC_COLUMNS, RunResult, Simulation, _progress_bar, divergence_status
+from landsurge.sph import layout as L
+from landsurge.sph.checks import count_fluid_in_cells, count_fluid_in_polygon
+from landsurge.runs.wave_records import DEFINITION as WAVE_HEIGHT_DEFINITION
+from landsurge.runs.wave_records import PEAK_AT_END_FRACTION, RUNUP_STATUS, highest_wave
 
 # a surface particle counts for the water surface when this many fluid particles lie within 2 spacings
 # (isolated splash droplets do not make a wave crest)
@@ -262,7 +262,7 @@ class ValleySimulation(Simulation):
 
     # ------------------------------------------------------------------ running
     def run(self, out_dir, *, progress: bool | None = None, snapshots: bool = True, live=None) -> RunResult:
-        """Run to the end time and write every result file.  ``live``: a :class:`landsurge.live.LiveView`,
+        """Run to the end time and write every result file.  ``live``: a :class:`landsurge.runs.live.LiveView`,
         updated at each output time and closed at the end; its own time is reported as live_time_s."""
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -299,7 +299,7 @@ class ValleySimulation(Simulation):
         vtk = None
         next_vtk = math.inf
         if snapshots and scene.output.snapshot_interval_s:
-            from .output.vtk import VtkSeriesWriter
+            from landsurge.output.vtk import VtkSeriesWriter
 
             vtk = VtkSeriesWriter(out_dir)
             next_vtk = 0.0
@@ -479,7 +479,7 @@ class ValleySimulation(Simulation):
         return out
 
     def _wave_heights(self, times, columns) -> dict:
-        """One-wave heights at each gauge (landsurge.wave_records: a crest and the trough after it), the highest
+        """One-wave heights at each gauge (landsurge.runs.wave_records: a crest and the trough after it), the highest
         of them, and each record's elevation range (maximum minus minimum, which may take two waves' extremes)."""
         detail = {g.name: highest_wave(times, columns[f"{g.name}_m"], self.particles.spacing)
                   for g in self.scene.gauges}

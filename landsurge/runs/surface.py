@@ -18,9 +18,6 @@ the water-solid interface is no free surface, and the line ends where it meets t
 """
 from __future__ import annotations
 
-import io
-import time
-
 import numpy as np
 from scipy import ndimage
 
@@ -239,36 +236,3 @@ def synthetic_water_body(n=100_000, spacing=1.0, seed=0):
             "speed": np.concatenate([speed, np.zeros_like(wx)]),
             "kind": np.concatenate([np.zeros(xf.size, np.int8), np.ones(wx.size, np.int8)]),
             "body": np.zeros(xf.size + wx.size, np.int16), "spacing_m": spacing}
-
-
-def bench_render(n=100_000, repeats=3) -> dict:
-    """Time the free-surface extraction and the rendering of one snapshot figure (particles coloured by
-    speed, ground, surface line; PNG at the report's resolution) on a synthetic water body of about n
-    particles. Returns seconds (best of ``repeats``) and the sizes."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    from .report import draw_particles
-
-    data = synthetic_water_body(n)
-    fluid = data["kind"] == 0
-    solid = (data["x"][~fluid], data["z"][~fluid])
-    extract, render = [], []
-    for _ in range(max(1, repeats)):
-        t0 = time.perf_counter()
-        lines = free_surface_lines(data["x"][fluid], data["z"][fluid], data["spacing_m"], solid=solid)
-        t1 = time.perf_counter()
-        fig = Figure(figsize=(10.0, 3.6))
-        FigureCanvasAgg(fig)
-        ax = fig.add_subplot(111)
-        pad = 3.0 * data["spacing_m"]
-        limits = ((data["x"].min() - pad, data["x"].max() + pad), (data["z"].min() - pad, data["z"].max() + pad))
-        draw_particles(ax, data, lines=lines, vmax=float(data["speed"].max()), colorbar=True, light=True,
-                       spacing=data["spacing_m"], limits=limits)
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=150)
-        t2 = time.perf_counter()
-        extract.append(t1 - t0)
-        render.append(t2 - t1)
-    return {"n_particles": int(fluid.sum()), "n_wall_particles": int((~fluid).sum()), "n_lines": len(lines),
-            "extract_s": min(extract), "render_s": min(render), "total_s": min(extract) + min(render)}

@@ -5,15 +5,16 @@ second count fluid particles times time steps (each step is two rate evaluations
 """
 from __future__ import annotations
 
+import io
 import math
 import time
 
 import numpy as np
 import pandas as pd
 
-from .scene import load_scene
-from .simulation import Simulation
-from .validate import study_path
+from landsurge.scenes.schema import load_scene
+from landsurge.runs.simulation import Simulation
+from landsurge.workflows.validate import study_path
 
 
 def dx_for_particles(n_fluid: int, area=1.2 * 0.6) -> float:
@@ -95,7 +96,7 @@ def term_costs(n_fluid=20_000, steps=100, repeats=5) -> pd.DataFrame:
     are timed in turn, ``repeats`` blocks of ``steps`` steps each, and each keeps its fastest block (timings on
     a shared virtual machine vary by 20 %; interleaving exposes every case to the same noise).  The cost is
     given per particle, per water particle and per wet particle (water, and walls with water near them)."""
-    from .sph.engine import S_DRY_WALLS
+    from landsurge.sph.engine import S_DRY_WALLS
 
     sims = []
     for label, study, over in TERM_CASES:
@@ -133,8 +134,8 @@ def time_to_solution(presets=("draft", "standard"), studies=("dam_break_zhou", "
     expected error of the preset from the shipped convergence data."""
     from pathlib import Path
 
-    from .fidelity import expected_errors, format_error, scene_kind, scene_level
-    from .runner import run_scene
+    from landsurge.scenes.fidelity import expected_errors, format_error, scene_kind, scene_level
+    from landsurge.workflows.runner import run_scene
 
     rows = []
     for study in studies:
@@ -152,3 +153,37 @@ def time_to_solution(presets=("draft", "standard"), studies=("dam_break_zhou", "
                          "compile_time_s": s.get("compile_time_s"), "wall_time_s": wall, "status": s.get("status"),
                          "expected_error": "; ".join(f"{e['label']} {format_error(e)}" for e in errs)})
     return pd.DataFrame(rows)
+
+
+def bench_render(n=100_000, repeats=3) -> dict:
+    """Time the free-surface extraction and the rendering of one snapshot figure (particles coloured by
+    speed, ground, surface line; PNG at the report's resolution) on a synthetic water body of about n
+    particles. Returns seconds (best of ``repeats``) and the sizes."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from landsurge.reports.report import draw_particles
+    from landsurge.runs.surface import free_surface_lines, synthetic_water_body
+
+    data = synthetic_water_body(n)
+    fluid = data["kind"] == 0
+    solid = (data["x"][~fluid], data["z"][~fluid])
+    extract, render = [], []
+    for _ in range(max(1, repeats)):
+        t0 = time.perf_counter()
+        lines = free_surface_lines(data["x"][fluid], data["z"][fluid], data["spacing_m"], solid=solid)
+        t1 = time.perf_counter()
+        fig = Figure(figsize=(10.0, 3.6))
+        FigureCanvasAgg(fig)
+        ax = fig.add_subplot(111)
+        pad = 3.0 * data["spacing_m"]
+        limits = ((data["x"].min() - pad, data["x"].max() + pad), (data["z"].min() - pad, data["z"].max() + pad))
+        draw_particles(ax, data, lines=lines, vmax=float(data["speed"].max()), colorbar=True, light=True,
+                       spacing=data["spacing_m"], limits=limits)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=150)
+        t2 = time.perf_counter()
+        extract.append(t1 - t0)
+        render.append(t2 - t1)
+    return {"n_particles": int(fluid.sum()), "n_wall_particles": int((~fluid).sum()), "n_lines": len(lines),
+            "extract_s": min(extract), "render_s": min(render), "total_s": min(extract) + min(render)}

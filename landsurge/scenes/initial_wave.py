@@ -6,7 +6,7 @@ Depth-averaged velocity, two forms: 'mass_flux', u = c eta / (d + eta) with Rayl
 c = sqrt(g (d + H)), so that the water column carries the mass flux c eta of a wave of permanent form (better
 balanced for large H / d); 'long_wave', u = eta sqrt(g / d), the benchmark's own.  The vertical velocity follows
 from continuity for a depth-uniform u: w = -(z - z_b) du/dx.  Pure functions of arrays: the particle builder
-(landsurge.valley) places the water and its velocities with them.
+(landsurge.scenes.valley) places the water and its velocities with them.
 """
 from __future__ import annotations
 

@@ -33,12 +33,11 @@ and where those transcriptions record the manual's worked examples, with the pri
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from dataclasses import dataclass
 from typing import Optional
 
-import click
+from landsurge.landslide.dynamics import energy_line_speed  # noqa: F401  (the screening's speed, also its API)
 
 G_DEFAULT = 9.81
 
@@ -265,13 +264,6 @@ def koerner_speed(drop_m: float, slope_deg: float, friction_angle_deg: float, v0
     a = math.radians(slope_deg)
     work = 2.0 * g * drop_m * (1.0 - math.tan(math.radians(friction_angle_deg)) / math.tan(a))
     return math.sqrt(max(v0_mps ** 2 + work, 0.0))
-
-
-def energy_line_speed(drop_m: float, run_m: float, mu: float, v0_mps: float = 0.0, g: float = G_DEFAULT) -> float:
-    """Koerner's energy line over any profile: Vs^2 = v0^2 + 2 g (dz - tan(delta) dx).  On each straight
-    piece dz (1 - tan(delta) cot(alpha)) = dz - tan(delta) dx, so this is Eq. (3.5) chained as by Eq. (3.9)
-    over the pieces the centroid crosses (dx its horizontal travel)."""
-    return math.sqrt(max(v0_mps ** 2 + 2.0 * g * (drop_m - mu * run_m), 0.0))
 
 
 def runup_mueller(H: float, L: float, depth: float, bank_angle_deg: float) -> Optional[float]:
@@ -575,8 +567,8 @@ def scene_inputs(scene) -> tuple[ScreeningInputs, dict]:
       profile point): where the wave arrives at the slope it runs up.
     A slide starting under water also gets slide_length_m and submergence_m (water depth over its
     centroid) for the submerged-slide amplitude."""
-    from .coupling import make_body, make_path
-    from .scene import SceneError
+    from landsurge.scenes.slide import make_body, make_path
+    from landsurge.scenes.schema import SceneError
 
     if getattr(scene, "valley", None) is None or getattr(scene, "slide", None) is None:
         raise SceneError(f"scene {getattr(scene, 'name', '?')}: screening needs a valley scene with a slide")
@@ -879,66 +871,3 @@ def format_table(result: dict, three_d: bool = True) -> str:
         lines.append("")
         lines += [f"  {n}" for n in notes]
     return "\n".join(lines)
-
-
-def _option(field, help_text):
-    return click.option(flag(field), field, type=float, default=None, help=help_text)
-
-
-@click.command("screen")
-@click.argument("scene_file", required=False, type=click.Path(dir_okay=False))
-@_option("slide_speed_mps", "slide impact speed Vs (m/s)")
-@_option("slide_volume_m3", "slide volume V (m^3)")
-@_option("slide_thickness_m", "slide thickness s (m)")
-@_option("slide_width_m", "slide width b (m)")
-@_option("slide_density_kgm3", "slide bulk density (kg/m^3)")
-@_option("slope_angle_deg", "slide impact (slope) angle alpha (deg, 0-90)")
-@_option("water_depth_m", "still water depth h (m)")
-@_option("distance_m", "distance x (2D) / radial distance r (3D) from the impact (m)")
-@_option("angle_deg", "3D wave propagation angle gamma (deg, 0 = slide direction)")
-@_option("far_bank_angle_deg", "far-bank (run-up) slope angle beta (deg, 0-90)")
-@click.option("--3d/--no-3d", "three_d", default=None,
-              help="print the manual's 3D relations (a slide into a wide basin); default: off for a scene file "
-              "(a 2D cross-section), on for a slide given by flags")
-@click.option("--json", "as_json", is_flag=True, help="print the full result as JSON")
-def screening_command(scene_file, as_json, three_d, **values):
-    """Empirical impulse-wave screening (Heller et al. 2009; Evers et al. 2019) of SCENE_FILE or of the given
-    slide; flags override the values derived from the scene."""
-    from .scene import SceneError, load_scene
-
-    info = {}
-    given = {k: v for k, v in values.items() if v is not None}
-    if scene_file is not None:
-        try:
-            scene = load_scene(scene_file)
-            base, info = scene_inputs(scene)
-        except SceneError as err:
-            click.echo(f"error: {err}", err=True)
-            raise SystemExit(2)
-        if not math.isfinite(base.slide_speed_mps):
-            raise click.UsageError("the scene gives no finite impact speed")
-        try:
-            inputs = dataclasses.replace(base, **given)
-        except TypeError as err:  # pragma: no cover
-            raise click.UsageError(str(err))
-        if given:
-            info["overridden"] = sorted(flag(k) for k in given)
-    else:
-        missing = [flag(k) for k in REQUIRED_WITHOUT_SCENE if k not in given]
-        if missing:
-            raise click.UsageError("without a scene file these flags are required: " + ", ".join(missing))
-        inputs = ScreeningInputs(**{k: v for k, v in given.items()})
-    try:
-        result = screen(inputs)
-    except ScreeningInputError as err:
-        name = flag(err.field) if err.field in CLI_FIELDS else err.field
-        raise click.UsageError(f"{name}: {err.detail}")
-    result.update(_finite(info))
-    if info:
-        result["impact_speed_mps"] = result["inputs"]["slide_speed_mps"]
-        if "distance_m" in given:
-            result["distance_basis"] = "given (--distance-m overrides the scene's)"
-    if as_json:
-        click.echo(json.dumps(result, indent=2))
-    else:
-        click.echo(format_table(result, three_d=(scene_file is None) if three_d is None else three_d))

@@ -9,7 +9,7 @@ it (Excel and LibreOffice store one when saving); without one (a workbook writte
 compute formulas) plain arithmetic such as ``=2000*1.1`` is evaluated and any other formula, like an Excel
 error value, makes its row invalid, naming the cell.
 
-The settable columns are found by walking the pydantic :class:`~landsurge.scene.Scene` model: every
+The settable columns are found by walking the pydantic :class:`~landsurge.scenes.schema.Scene` model: every
 scalar field (number, text, choice, true/false) is a column; list fields (``valley.profile_m``,
 ``output.snapshot_times_s``, ``gauges``, ...) are columns whose cell holds YAML text, e.g.
 ``[4.0, 8.0]``.  ``null`` in a cell clears an optional field.
@@ -33,7 +33,8 @@ import yaml
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
 
-from .output.files import atomic_path, atomic_write_text, excel_number_format
+from landsurge.output.files import atomic_path, atomic_write_text, excel_number_format
+from landsurge.scenes.fields import bounds_text, unit_of, yaml_value
 
 CASE_ID = "case_id"
 BASE_SCENE = "base_scene"
@@ -52,11 +53,6 @@ _CASE_ID_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,79}$")
 _RESERVED_NAMES = {"con", "prn", "aux", "nul", *(f"com{k}" for k in range(1, 10)), *(f"lpt{k}" for k in range(1, 10))}
 
 # unit suffixes of the field names, longest first
-_UNITS = [
-    ("_N_per_m", "N/m"), ("_J_per_m", "J/m"), ("_kgm3", "kg/m^3"), ("_mps2", "m/s^2"), ("_mps", "m/s"),
-    ("_m2s", "m^2/s"), ("_m2", "m^2"), ("_deg", "deg"), ("_Pa", "Pa"), ("_s", "s"), ("_m", "m"),
-]
-
 # meanings of the fields whose pydantic Field has no description
 _MEANINGS = {
     "name": "scene name (letters, digits, _ . -)",
@@ -161,33 +157,6 @@ def _is_model(annotation) -> bool:
     return isinstance(annotation, type) and issubclass(annotation, BaseModel)
 
 
-def unit_of(name: str) -> str:
-    for suffix, unit in _UNITS:
-        if name.endswith(suffix):
-            return unit
-    return ""
-
-
-def bounds_text(metadata) -> str:
-    low = high = ""
-    extra = []
-    for item in metadata:
-        for attr, sign in (("ge", "<="), ("gt", "<")):
-            if getattr(item, attr, None) is not None:
-                low = f"{getattr(item, attr):g} {sign} "
-        for attr, sign in (("le", "<="), ("lt", "<")):
-            if getattr(item, attr, None) is not None:
-                high = f" {sign} {getattr(item, attr):g}"
-        if getattr(item, "min_length", None) is not None:
-            extra.append(f"at least {item.min_length} entries")
-        if getattr(item, "max_length", None) is not None:
-            extra.append(f"at most {item.max_length} characters")
-        if getattr(item, "pattern", None) is not None:
-            extra.append(f"matching {item.pattern}")
-    parts = [f"{low}value{high}"] if (low or high) else []
-    return ", ".join(parts + extra)
-
-
 def _describe_type(annotation, metadata, optional: bool) -> tuple[str, str, bool, bool]:
     """(allowed, how, text, yaml) of a leaf field."""
     origin = typing.get_origin(annotation)
@@ -228,7 +197,7 @@ def _default_of(info):
 def settable_columns(model: type[BaseModel] | None = None, prefix: str = "") -> dict[str, ColumnSpec]:
     """Every settable column of the scene model (recursively), keyed by its dotted path."""
     if model is None:
-        from .scene import Scene
+        from landsurge.scenes.schema import Scene
 
         model = Scene
     out: dict[str, ColumnSpec] = {}
@@ -296,7 +265,7 @@ def coerce_cell(value, spec: ColumnSpec):
     text fields, YAML text parsed for the other fields (``null`` gives None, which clears an optional
     field); raises ValueError for an :class:`UnreadCell`, unreadable YAML, a key given twice in a YAML
     mapping, and text that YAML reads as nothing without being a null (a comment)."""
-    from .scene import DuplicateKeyError, load_yaml_text
+    from landsurge.scenes.schema import DuplicateKeyError, load_yaml_text
 
     if isinstance(value, UnreadCell):
         raise ValueError(value.reason)
@@ -325,16 +294,6 @@ def coerce_cell(value, spec: ColumnSpec):
             return str(int(value))
         return str(value)
     return value
-
-
-def yaml_value(value) -> str:
-    """A value as one-line YAML that ``yaml.safe_load`` reads back exactly (for ``dotted.key=value``)."""
-    text = yaml.safe_dump(value, default_flow_style=True, width=math.inf, allow_unicode=True).strip()
-    if text.endswith("\n..."):
-        text = text[:-4].strip()
-    elif text.endswith("..."):
-        text = text[:-3].strip()
-    return text
 
 
 def lookup(data: dict, path: str):
@@ -561,7 +520,7 @@ def _read_csv(path: Path) -> tuple[list[str], list[tuple[int, list]], dict]:
 def read_case_table(path) -> CaseTable:
     """Read a case table (.xlsx or .csv); raises :class:`TableError` for table-level problems.
 
-    Rows are not validated against the scene here (see :func:`landsurge.batch.prepare_cases`)."""
+    Rows are not validated against the scene here (see :func:`landsurge.workflows.batch.prepare_cases`)."""
     path = Path(path)
     if not path.is_file():
         raise TableError(f"{path}: table file not found")
@@ -765,7 +724,7 @@ def columns_sheet_rows(scene_data: Optional[dict] = None, scene=None) -> list[li
 
 def _upper_bound(spec_path: str) -> Optional[float]:
     """The model's own upper bound (le or lt) of a scene field, None without one."""
-    from .scene import Scene
+    from landsurge.scenes.schema import Scene
 
     model, *parts = [Scene, *spec_path.split(".")]
     for part in parts[:-1]:
@@ -789,9 +748,9 @@ def _bound(value: float, upper: bool) -> str:
 
 def scene_allowed_ranges(scene, specs: Optional[dict[str, ColumnSpec]] = None) -> dict[str, str]:
     """The 'allowed range' text of the fields a valley scene's geometry limits (its water level, the
-    slide's start, the spacing, the gauges' x), from :func:`landsurge.scene.valley_ranges`, the ranges
-    :func:`landsurge.scene.check_valley` checks; empty for a tank scene."""
-    from .scene import DEPTH_PARTICLES, THICKNESS_PARTICLES, valley_ranges
+    slide's start, the spacing, the gauges' x), from :func:`landsurge.scenes.schema.valley_ranges`, the ranges
+    :func:`landsurge.scenes.schema.check_valley` checks; empty for a tank scene."""
+    from landsurge.scenes.schema import DEPTH_PARTICLES, THICKNESS_PARTICLES, valley_ranges
 
     if scene.valley is None:
         return {}
@@ -833,7 +792,7 @@ def write_case_table(path, scene_file, columns: list[str], cases: list[dict], *,
 
     ``cases`` are mappings of column -> value (missing: blank).  A ``.csv`` path writes only the cases,
     with the base scene in every row."""
-    from .scene import load_scene
+    from landsurge.scenes.schema import load_scene
 
     path = Path(path)
     scene_file = Path(scene_file)
@@ -868,7 +827,7 @@ def write_case_table(path, scene_file, columns: list[str], cases: list[dict], *,
 
 def write_template(scene_file, table_file) -> Path:
     """A ready table for ``scene_file``: one example row with the scene's values in the useful columns."""
-    from .scene import load_scene
+    from landsurge.scenes.schema import load_scene
 
     scene = load_scene(scene_file)
     columns = template_columns(scene)
