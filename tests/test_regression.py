@@ -1,5 +1,5 @@
-"""Stored-truth regression: short runs of a dam break, a still tank and a coupled valley (rigid and soil slide)
-reproduce their stored summary values and time series to 1e-12 relative.
+"""Stored-truth regression: short runs of a dam break, a still tank, a coupled valley (rigid and soil slide) and a
+valley without a slide reproduce their stored summary values and time series to 1e-12 relative.
 
 The oracle is the stored result of the same run (``tests/truth/regression.json``), so any change in the arithmetic
 shows here, also one that moves a figure less than a physics test's tolerance.  A redesign that keeps the physics
@@ -34,6 +34,9 @@ CASES = {
     "still_tank": ("still_tank.yaml", ["resolution.dx_m=0.05", "time.t_end_s=0.3"]),
     "wedge_rigid_coupled": ("wedge_slide.yaml", ["resolution.dx_m=0.05", "time.t_end_s=0.3"]),
     "wedge_soil_coupled": ("wedge_slide.yaml", ["resolution.dx_m=0.05", "time.t_end_s=0.3", "slide.kind=soil"]),
+    # a valley without a slide (its loop advances in compiled chunks between outputs): a solitary wave on a beach
+    "beach_solitary_wave": ("solitary_runup_synolakis.yaml", ["resolution.dx_m=0.03", "time.t_end_s=0.5",
+                                                              "output.snapshot_times_s=[]"]),
 }
 # the result files whose every column is compared (those a run writes)
 SERIES = ("timeseries.csv", "diagnostics.csv", "slide.csv", "envelope.csv")

@@ -1,9 +1,11 @@
 """A simulation: a scene's water model with its clock, probes, diagnostics and writers.
 
-The model (:class:`~landsurge.sph.solver.WaterSolver`) knows nothing of files.  This module runs it in
-compiled chunks between output times, samples the probes and the energy, writes VTK snapshots on their
-schedule, shows progress, and always leaves timeseries.csv/.xlsx, summary.json and the probe plots,
-also when the run stops early.
+The model (:class:`~landsurge.sph.solver.WaterSolver`) knows nothing of files.  :meth:`Simulation.run` is the
+one run loop of every run (the schedules and callbacks are after Oceananigans' ``Simulation``): callbacks on
+schedules record the outputs (probes, energy, diagnostics) and the snapshots, the model advances in compiled
+chunks between due times, and timeseries.csv/.xlsx, diagnostics and summary.json are always written, also when
+the run stops early.  A valley run (:mod:`landsurge.runs.valley_simulation`) attaches its own callbacks, per-step
+checks and writers to the same loop.
 """
 from __future__ import annotations
 
@@ -51,6 +53,47 @@ def sensor_face_points(probe, dx: float) -> list[tuple[float, float]]:
     return [(probe.x_m + o, probe.y_m) for o in offsets]
 
 
+# two times closer than this are the same time (an output falls due at the first step at or past it)
+TIME_EPS_S = 1e-12
+
+
+class TimeInterval:
+    """Due at 0, T, 2T, ...: once at the first pass at or past each time (a pass late by more than T still runs
+    the callback once)."""
+
+    catch_up = False
+
+    def __init__(self, interval_s: float):
+        self.interval_s = float(interval_s)
+        self.next_time = 0.0
+
+    def due(self, t: float) -> bool:
+        return t >= self.next_time - TIME_EPS_S
+
+    def passed(self) -> None:
+        self.next_time += self.interval_s
+
+
+class SpecifiedTimes:
+    """Due at each of the given times, each once; a pass past several runs the callback for each."""
+
+    catch_up = True
+
+    def __init__(self, times_s):
+        self.times_s = sorted(float(t) for t in times_s)
+        self.k = 0
+
+    @property
+    def next_time(self) -> float:
+        return self.times_s[self.k] if self.k < len(self.times_s) else math.inf
+
+    def due(self, t: float) -> bool:
+        return self.k < len(self.times_s) and t >= self.times_s[self.k] - TIME_EPS_S
+
+    def passed(self) -> None:
+        self.k += 1
+
+
 @dataclass
 class RunResult:
     out_dir: Path
@@ -66,6 +109,7 @@ class Simulation:
     """Builds the particles and the scheme of a scene and runs them to the end time."""
 
     density_error_p99_max: float | None = None  # the largest 99th percentile of the density error at an output
+    live = None  # the live view of a run, while it runs
 
     def __init__(self, scene: Scene):
         self.scene = scene
@@ -114,80 +158,125 @@ class Simulation:
 
     # ------------------------------------------------------------------ running
     def run(self, out_dir, *, progress: bool | None = None, snapshots: bool = True, live=None) -> RunResult:
-        """Run to the end time and write every result file.  ``live``: a :class:`landsurge.runs.live.LiveView`,
-        updated at each output time and closed at the end; its own time is reported as live_time_s."""
+        """Run to the end time and write every result file, also when the run stops early.
+
+        The one run loop of landsurge's runs: at the top of each pass every callback whose schedule is due runs
+        (recording the outputs, frames and snapshots), then the model advances to the next due time (in one
+        compiled call, or one coupled step when the run has per-step work) and the per-step checks run.  What a
+        kind of run records is the callbacks, checks and writers it attaches (:meth:`_callbacks`,
+        :meth:`_after_advance`, :meth:`_run_summary`, :meth:`_write_results`).  ``live``: a
+        :class:`landsurge.runs.live.LiveView`, updated at each output time and closed at the end; its own time
+        is reported as live_time_s."""
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         scene = self.scene
         s = self.solver
         compile_time = s.compile()
         t_end = scene.time.t_end_s
-        interval = scene.time.output_interval_s
-        columns = {"time_s": []}
-        for probe in scene.probes:
-            columns[probe.column] = []
-        energy_series = []
-        diagnostics = {name: [] for name in DIAGNOSTIC_COLUMNS}
-        vtk = None
-        next_snapshot = math.inf
-        if snapshots and scene.output.snapshot_interval_s:
-            from landsurge.output.vtk import VtkSeriesWriter
-            vtk = VtkSeriesWriter(out_dir)
-            next_snapshot = 0.0
-        show = scene.output.progress if progress is None else progress
-        bar = _progress_bar(t_end, show, scene.name)
+        self.live = live
+        self._start_records()
+        callbacks = self._callbacks(out_dir, snapshots)
+        bar = _progress_bar(t_end, scene.output.progress if progress is None else progress, scene.name)
         e0 = self.energy()
         status = "ok"
         run_time = 0.0
         try:
-            k = 0
             while True:
-                self._record(columns, energy_series, diagnostics)
-                if live is not None:
-                    live.update(self, columns)
-                if vtk is not None and s.time_s >= next_snapshot - 1e-12:
-                    self._snapshot(vtk)
-                    next_snapshot += scene.output.snapshot_interval_s
-                if s.time_s >= t_end - 1e-12 or s.status_code != L.STATUS_RUNNING:
+                for schedule, callback in callbacks:
+                    while schedule.due(s.time_s):
+                        callback(schedule.next_time)
+                        schedule.passed()
+                        if not schedule.catch_up:
+                            break
+                if s.time_s >= t_end - TIME_EPS_S or s.status_code != L.STATUS_RUNNING:
                     break
-                k += 1
-                target = min(k * interval, t_end)
+                t_next = min([schedule.next_time for schedule, _ in callbacks] + [t_end])
                 start = time.perf_counter()
-                steps = s.advance(target)
-                elapsed = time.perf_counter() - start
-                run_time += elapsed
-                if bar is not None:
+                taken = self._advance(t_next)
+                run_time += time.perf_counter() - start
+                if taken == 0:
+                    if s.status_code == L.STATUS_RUNNING:
+                        break
+                    continue  # a check stopped the solver: record the state it stopped in, then end
+                self._after_advance()
+                if bar is not None and (not self.steps_one_at_a_time or s.n_steps % 50 == 0):
                     bar.update(s.time_s - bar.n)
                     bar.set_postfix_str(f"step {s.n_steps} dt {s.dt_s:.2e}s "
-                                        f"{steps * self.n_fluid / max(elapsed, 1e-9) / 1e6:.2f}M particle-steps/s")
-                if steps == 0 and s.status_code == L.STATUS_RUNNING:
-                    break
+                                        f"{s.n_steps * self.n_fluid / max(run_time, 1e-9) / 1e6:.2f}M particle-steps/s")
         except KeyboardInterrupt:
             status = f"interrupted at step {s.n_steps}, t = {s.time_s:.6g} s"
+        except FloatingPointError as err:  # raised by the slide's equation of motion
+            status = f"slide dynamics diverged at step {s.n_steps}, t = {s.time_s:.6g} s: {err}"
         finally:
             if bar is not None:
                 bar.close()
         status = divergence_status(s) or status
         if live is not None:
-            live.close(self, columns)
-        arrays = {name: np.asarray(v, dtype=float) for name, v in columns.items()}
-        energy = np.asarray(energy_series)
+            live.close(self, self.columns)
+        energy = np.asarray(self.energy_series)
         summary = self._summary(status, run_time, compile_time, energy, e0)
+        summary.update(self._run_summary())
         if live is not None:
             summary["live_time_s"] = live.render_time_s
+        arrays = {name: np.asarray(v, dtype=float) for name, v in self.columns.items()}
         write_timeseries(out_dir, arrays)
-        write_timeseries(out_dir, {k: np.asarray(v, dtype=float) for k, v in diagnostics.items()}, stem="diagnostics")
+        write_timeseries(out_dir, {k: np.asarray(v, dtype=float) for k, v in self.diagnostics.items()},
+                         stem="diagnostics")
+        self._write_results(out_dir)
         write_summary_json(out_dir / "summary.json", summary)
         return RunResult(out_dir=out_dir, summary=summary, columns=arrays)
 
-    def _record(self, columns, energy_series, diagnostics):
+    # what a tank run records; a valley run replaces these (landsurge.runs.valley_simulation)
+    steps_one_at_a_time = False
+
+    def _start_records(self) -> None:
+        self.columns = {"time_s": [], **{probe.column: [] for probe in self.scene.probes}}
+        self.energy_series = []
+        self.diagnostics = {name: [] for name in DIAGNOSTIC_COLUMNS}
+
+    def _callbacks(self, out_dir, snapshots) -> list:
+        """(schedule, callback(t_nominal)) pairs, run in this order whenever due: the outputs, then the VTK
+        snapshots."""
+        out = [(TimeInterval(self.scene.time.output_interval_s), self._record_output)]
+        vtk = self._vtk_writer(out_dir, snapshots)
+        if vtk is not None:
+            out.append((TimeInterval(self.scene.output.snapshot_interval_s), lambda _t: self._snapshot(vtk)))
+        return out
+
+    def _vtk_writer(self, out_dir, snapshots):
+        if not (snapshots and self.scene.output.snapshot_interval_s):
+            return None
+        from landsurge.output.vtk import VtkSeriesWriter
+
+        return VtkSeriesWriter(out_dir)
+
+    def _advance(self, t_next: float) -> int:
+        """Steps to the first step at or past ``t_next`` in one compiled call; returns the steps taken."""
+        return self.solver.advance(t_next - TIME_EPS_S)
+
+    def _after_advance(self) -> None:
+        """Checks after each advance (none in a tank)."""
+
+    def _run_summary(self) -> dict:
+        """Summary keys beyond the water solver's own (none in a tank)."""
+        return {}
+
+    def _write_results(self, out_dir) -> None:
+        """Result files beyond timeseries, diagnostics and summary (none in a tank)."""
+
+    def _record_output(self, _t_nominal=None) -> None:
         s = self.solver
-        columns["time_s"].append(s.time_s)
+        self.columns["time_s"].append(s.time_s)
         for name, value in self.sample_probes().items():
-            columns[name].append(value)
+            self.columns[name].append(value)
+        self._record_energy()
+        if self.live is not None:
+            self.live.update(self, self.columns)
+
+    def _record_energy(self) -> None:
         energy = self.energy()
-        energy_series.append(energy)
-        self._append_diagnostics(diagnostics, energy)
+        self.energy_series.append(energy)
+        self._append_diagnostics(self.diagnostics, energy)
 
     def _append_diagnostics(self, diagnostics, energy):
         """One row of diagnostics.csv: time step, density error (largest and 99th percentile over the water at this

@@ -7,17 +7,15 @@ reported; both must be 0).  Results are written also when the run stops early.
 from __future__ import annotations
 
 import math
-import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
 from landsurge.runs.coupling import CoupledLandslide
-from landsurge.output.files import atomic_path, atomic_write_text, write_summary_json, write_timeseries
+from landsurge.output.files import atomic_path, atomic_write_text, write_timeseries
 from landsurge.scenes.schema import Scene
-from landsurge.runs.simulation import DIAGNOSTIC_COLUMNS, RunResult, Simulation, _progress_bar, divergence_status
+from landsurge.runs.simulation import DIAGNOSTIC_COLUMNS, Simulation, SpecifiedTimes, TimeInterval
 from landsurge.sph import layout as L
 from landsurge.sph.checks import count_fluid_in_cells, count_fluid_in_polygon
 from landsurge.runs.wave_records import DEFINITION as WAVE_HEIGHT_DEFINITION
@@ -260,131 +258,101 @@ class ValleySimulation(Simulation):
         row["work_on_water_J_per_m"] = m.work_on_water_J
         return row
 
-    # ------------------------------------------------------------------ running
-    def run(self, out_dir, *, progress: bool | None = None, snapshots: bool = True, live=None) -> RunResult:
-        """Run to the end time and write every result file.  ``live``: a :class:`landsurge.runs.live.LiveView`,
-        updated at each output time and closed at the end; its own time is reported as live_time_s."""
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        scene, s, m = self.scene, self.solver, self.model
-        compile_time = s.compile()
-        t_end = scene.time.t_end_s
-        interval = scene.time.output_interval_s
-        snap_times = sorted(t for t in scene.output.snapshot_times_s if 0.0 <= t <= t_end)
-        snap_dir = out_dir / "snapshots"
-        if snap_times:
-            snap_dir.mkdir(exist_ok=True)
-        columns = {"time_s": [], **{f"{g.name}_m": [] for g in scene.gauges}, "runup_m": []}
-        slide_rows = []
-        diagnostics = {name: [] for name in DIAGNOSTIC_COLUMNS}
-        energy_series = []
-        surface_rows = []
-        frames = _FrameRecorder(self.solver, self.particles.spacing) if scene.output.animation_frames > 0 else None
-        frame_interval = t_end / max(scene.output.animation_frames, 1)
-        next_frame = 0.0
-        envelope = np.full(self.nbins, -np.inf)
-        envelope_t = np.full(self.nbins, np.nan)
-        track = {"max_speed": 0.0, "t_max_speed": 0.0, "max_acc": 0.0, "impact_speed": None, "impact_time": None,
-                 "inside": 0, "below": 0, "max_distance": 0.0,
-                 "first_inside": None, "first_below": None}
-        has_slide = m.body is not None
-        if has_slide and self._slide_touches_water():
-            track["impact_speed"], track["impact_time"] = m.dynamics.speed_mps, m.dynamics.time_s
-        bar = _progress_bar(t_end, scene.output.progress if progress is None else progress, scene.name)
-        e0 = self.energy()
-        status = "ok"
-        run_time = 0.0
-        next_out = 0.0
-        snap_k = 0
-        vtk = None
-        next_vtk = math.inf
-        if snapshots and scene.output.snapshot_interval_s:
-            from landsurge.output.vtk import VtkSeriesWriter
+    # ------------------------------------------------------------------ what a valley run records
+    # (the run loop is Simulation.run's; these are the callbacks, checks and writers it attaches)
+    @property
+    def steps_one_at_a_time(self) -> bool:
+        """A slide moves with the water every step (its coupling is a Python call per step)."""
+        return self.model.body is not None
 
-            vtk = VtkSeriesWriter(out_dir)
-            next_vtk = 0.0
-        try:
-            while True:
-                if s.time_s >= next_out - 1e-12:
-                    top = self._record_valley(columns, diagnostics, energy_series, slide_rows if has_slide else None)
-                    valid = np.isfinite(top)
-                    elev = top + 0.5 * self.particles.spacing - self.level
-                    better = valid & (elev > envelope)
-                    envelope[better] = elev[better]
-                    envelope_t[better] = s.time_s
-                    surface_rows.append(np.where(valid, top + 0.5 * self.particles.spacing, np.nan))
-                    next_out += interval
-                    if live is not None:
-                        live.update(self, columns)
-                if frames is not None and s.time_s >= next_frame - 1e-12:
-                    frames.add()
-                    next_frame += frame_interval
-                if vtk is not None and s.time_s >= next_vtk - 1e-12:
-                    self._snapshot(vtk)
-                    next_vtk += scene.output.snapshot_interval_s
-                while snap_k < len(snap_times) and s.time_s >= snap_times[snap_k] - 1e-12:
-                    self._snapshot_npz(snap_dir, snap_times[snap_k])
-                    snap_k += 1
-                if s.time_s >= t_end - 1e-12 or s.status_code != L.STATUS_RUNNING:
-                    break
-                start = time.perf_counter()
-                if has_slide:
-                    dt = m.step()
-                else:
-                    # no slide, no slide work: the compiled loop runs to the next output in one call (the same
-                    # steps as one at a time), and the ground check runs at each output
-                    t_next = min(next_out, next_frame if frames is not None else math.inf, next_vtk,
-                                 snap_times[snap_k] if snap_k < len(snap_times) else math.inf, t_end)
-                    dt = s.dt_s if s.advance(t_next - 1e-12) > 0 else 0.0
-                run_time += time.perf_counter() - start
-                if dt <= 0.0:
-                    break
-                below = self.count_below_ground()
-                if below and track["first_below"] is None:
-                    track["first_below"] = s.time_s
-                track["below"] = max(track["below"], below)
-                if has_slide:
-                    self._track_slide(track)
-                if bar is not None and s.n_steps % 50 == 0:
-                    bar.update(s.time_s - bar.n)
-                    bar.set_postfix_str(f"step {s.n_steps} dt {s.dt_s:.2e}s")
-        except KeyboardInterrupt:
-            status = f"interrupted at step {s.n_steps}, t = {s.time_s:.6g} s"
-        except FloatingPointError as err:
-            status = f"slide dynamics diverged at step {s.n_steps}, t = {s.time_s:.6g} s: {err}"
-        finally:
-            if bar is not None:
-                bar.close()
-        status = divergence_status(s) or status
-        if live is not None:
-            live.close(self, columns)
-        energy = np.asarray(energy_series)
-        summary = self._summary(status, run_time, compile_time, energy, e0)
-        summary["solver"] = m.solver_config.model_dump(mode="json")
-        summary.update(self._wave_summary(columns, envelope, envelope_t))
-        summary["fluid_particles_below_ground"] = track["below"]
-        summary["first_time_fluid_below_ground_s"] = track["first_below"]
-        summary["n_slide_particles"] = int(getattr(m, "n_slide", 0))
-        summary.update(m.sound_speed)  # c0 and why (raised for a fast slide: coupling.valley_sound_speed)
-        if live is not None:
-            summary["live_time_s"] = live.render_time_s
-        if has_slide:
-            summary.update(self._slide_summary(track))
-        arrays = {k: np.asarray(v, dtype=float) for k, v in columns.items()}
-        write_timeseries(out_dir, arrays)
-        write_timeseries(out_dir, {k: np.asarray(v, dtype=float) for k, v in diagnostics.items()}, stem="diagnostics")
-        if slide_rows:
-            write_timeseries(out_dir, {k: np.array([r[k] for r in slide_rows], dtype=float) for k in slide_rows[0]},
-                             stem="slide")
-        valid = np.isfinite(envelope)
-        frame = pd.DataFrame({"x_m": self.bin_x[valid], "max_elevation_m": envelope[valid],
-                              "time_of_max_s": envelope_t[valid]})
+    def _start_records(self) -> None:
+        scene, m = self.scene, self.model
+        self.columns = {"time_s": [], **{f"{g.name}_m": [] for g in scene.gauges}, "runup_m": []}
+        self.energy_series = []
+        self.diagnostics = {name: [] for name in DIAGNOSTIC_COLUMNS}
+        self.slide_rows = [] if m.body is not None else None
+        self.surface_rows = []
+        self.envelope = np.full(self.nbins, -np.inf)
+        self.envelope_t = np.full(self.nbins, np.nan)
+        self.frames = _FrameRecorder(self.solver, self.particles.spacing) if scene.output.animation_frames > 0 \
+            else None
+        self.track = {"max_speed": 0.0, "t_max_speed": 0.0, "max_acc": 0.0, "impact_speed": None,
+                      "impact_time": None, "inside": 0, "below": 0, "max_distance": 0.0,
+                      "first_inside": None, "first_below": None}
+        if m.body is not None and self._slide_touches_water():
+            self.track["impact_speed"], self.track["impact_time"] = m.dynamics.speed_mps, m.dynamics.time_s
+
+    def _callbacks(self, out_dir, snapshots) -> list:
+        """In this order whenever due: the outputs (gauges, run-up, surface, envelope, energy, diagnostics, the
+        slide's row), the animation frames, the VTK snapshots, the snapshots at the scene's named times."""
+        scene = self.scene
+        t_end = scene.time.t_end_s
+        out = [(TimeInterval(scene.time.output_interval_s), self._record_output)]
+        if self.frames is not None:
+            out.append((TimeInterval(t_end / max(scene.output.animation_frames, 1)), lambda _t: self.frames.add()))
+        vtk = self._vtk_writer(out_dir, snapshots)
+        if vtk is not None:
+            out.append((TimeInterval(scene.output.snapshot_interval_s), lambda _t: self._snapshot(vtk)))
+        snap_times = [t for t in scene.output.snapshot_times_s if 0.0 <= t <= t_end]
+        if snap_times:
+            snap_dir = out_dir / "snapshots"
+            snap_dir.mkdir(exist_ok=True)
+            out.append((SpecifiedTimes(snap_times), lambda t: self._snapshot_npz(snap_dir, t)))
+        return out
+
+    def _advance(self, t_next: float) -> int:
+        """With a slide: one coupled step (the slide moves with the water's force on it).  Without: no slide, no
+        slide work: the compiled loop runs to the next due time in one call (the same steps as one at a time)."""
+        if self.model.body is None:
+            return super()._advance(t_next)
+        return 1 if self.model.step() > 0.0 else 0
+
+    def _after_advance(self) -> None:
+        """The leak checks after each advance (each step with a slide, each output without): water below the
+        ground, and with a slide water inside it, and the slide's extremes."""
+        track = self.track
+        below = self.count_below_ground()
+        if below and track["first_below"] is None:
+            track["first_below"] = self.solver.time_s
+        track["below"] = max(track["below"], below)
+        if self.model.body is not None:
+            self._track_slide(track)
+
+    def _run_summary(self) -> dict:
+        m, track = self.model, self.track
+        out = {"solver": m.solver_config.model_dump(mode="json")}
+        out.update(self._wave_summary(self.columns, self.envelope, self.envelope_t))
+        out["fluid_particles_below_ground"] = track["below"]
+        out["first_time_fluid_below_ground_s"] = track["first_below"]
+        out["n_slide_particles"] = int(getattr(m, "n_slide", 0))
+        out.update(m.sound_speed)  # c0 and why (raised for a fast slide: coupling.valley_sound_speed)
+        if m.body is not None:
+            out.update(self._slide_summary(track))
+        return out
+
+    def _write_results(self, out_dir) -> None:
+        """slide.csv/.xlsx, envelope.csv, surface.npz/.csv and frames.npz."""
+        rows = self.slide_rows
+        if rows:
+            write_timeseries(out_dir, {k: np.array([r[k] for r in rows], dtype=float) for k in rows[0]}, stem="slide")
+        valid = np.isfinite(self.envelope)
+        frame = pd.DataFrame({"x_m": self.bin_x[valid], "max_elevation_m": self.envelope[valid],
+                              "time_of_max_s": self.envelope_t[valid]})
         atomic_write_text(out_dir / "envelope.csv", frame.to_csv(index=False, lineterminator="\n"))
-        self._write_surface(out_dir, np.asarray(columns["time_s"], dtype=float), surface_rows)
-        if frames is not None:
-            frames.write(out_dir / "frames.npz")
-        write_summary_json(out_dir / "summary.json", summary)
-        return RunResult(out_dir=out_dir, summary=summary, columns=arrays)
+        self._write_surface(out_dir, np.asarray(self.columns["time_s"], dtype=float), self.surface_rows)
+        if self.frames is not None:
+            self.frames.write(out_dir / "frames.npz")
+
+    def _record_output(self, _t_nominal=None) -> None:
+        top = self._record_valley(self.columns, self.diagnostics, self.energy_series, self.slide_rows)
+        valid = np.isfinite(top)
+        elev = top + 0.5 * self.particles.spacing - self.level
+        better = valid & (elev > self.envelope)
+        self.envelope[better] = elev[better]
+        self.envelope_t[better] = self.solver.time_s
+        self.surface_rows.append(np.where(valid, top + 0.5 * self.particles.spacing, np.nan))
+        if self.live is not None:
+            self.live.update(self, self.columns)
 
     def _slide_touches_water(self) -> bool:
         _, oz = self.model.body.outline(self.model.dynamics.position_m, 8)
