@@ -296,7 +296,7 @@ def test_piston_transfer_factor_against_linear_wavemaker_theory():
     """omega / F(kd) relative to sqrt(g/d), with F = H/S = 2 (cosh 2kd - 1) / (sinh 2kd + 2kd) the piston
     wavemaker's height-to-stroke ratio (Dean & Dalrymple 1991, sec. 6.2), computed here from kd directly (the
     function under test gets omega and solves the dispersion relation itself)."""
-    from landsurge.sph.engine import piston_transfer_factor
+    from landsurge.sph.absorbers import piston_transfer_factor
     for kd in (0.05, 0.3, 0.8, 1.2, 1.6, 1.8, 2.4, 3.0, 3.9):
         omega_nd = np.sqrt(kd * np.tanh(kd))
         height_per_stroke = 2.0 * (np.cosh(2.0 * kd) - 1.0) / (np.sinh(2.0 * kd) + 2.0 * kd)
@@ -310,7 +310,8 @@ def test_piston_transfer_factor_against_linear_wavemaker_theory():
 
 
 def _omega_record(t, eta, band):
-    from landsurge.sph.engine import N_SCALARS, piston_wave_omega, reset_piston_wave
+    from landsurge.sph.layout import N_SCALARS
+    from landsurge.sph.absorbers import piston_wave_omega, reset_piston_wave
     scalars = np.zeros(N_SCALARS)
     reset_piston_wave(scalars)
     return np.array([piston_wave_omega(e, ti, scalars, band, 0.0) for ti, e in zip(t, eta)])
@@ -365,7 +366,7 @@ def _packet_reflection(piston_gain, kd=1.6, dx=0.1, amplitude=0.04, near_field=T
 
     from landsurge.sph import layout as L
     from landsurge.sph.diagnostics import surface_elevation
-    from landsurge.sph.engine import S_LIST_VALID
+    from landsurge.sph.layout import S_LIST_VALID
     from landsurge.scenes.tank import hydrostatic_density
 
     depth, g = 1.0, 9.81
@@ -444,7 +445,7 @@ def test_piston_reflects_less_with_the_linear_wave_gain(packet_reflections):
 @pytest.mark.validation
 def test_piston_reflects_less_with_its_near_field_taken_out(packet_reflections):
     """Oracle: linear wavemaker theory.  The piston's uniform motion makes, besides its progressive wave,
-    evanescent modes that raise the water at its face by E(kd) times its displacement (engine.piston_near_field:
+    evanescent modes that raise the water at its face by E(kd) times its displacement (absorbers.piston_near_field:
     0.247 at kd = 1.6, against the progressive F = 1.461): read as part of the incident wave, they alone would
     reflect E / F = 0.17 of it.  Taking them out of eta lowers the packet's reflection.  Measured (kd = 1.6): dx =
     0.1 m 0.000869 m as read, 0.000756 m with the near field out (0.177 and 0.154 of the bare wall's), dx =
@@ -459,16 +460,16 @@ def test_piston_reflects_less_with_its_near_field_taken_out(packet_reflections):
 
 def _driven_piston(piston_gain, near_field=True, kd=1.6, amplitude=0.04, stroke=0.02, offset=0.4, periods=4):
     """A flat channel 1 m deep cut at 6.5 m with the piston (dx = 0.2 m: nothing is time-stepped, only built),
-    whose absorber, engine.piston_velocity as each time step calls it, is driven directly every 0.002 s: all the
+    whose absorber, absorbers.piston_velocity as each time step calls it, is driven directly every 0.002 s: all the
     water raised by eta = a sin(omega t) (omega for kd), the piston's face put at S sin(omega t - pi/2 + offset)
     from its start (its motion lags the displacement's, as the near field's part of eta offsets it:
     test_piston_mean_face_follows_the_oscillation_centre).  Returns the records t, eta, face displacement and the
     velocity the absorber gave the piston, and sqrt(g / d), F's factor omega / F(kd) / sqrt(g / d)
-    (engine.piston_transfer_factor) and the near field E(kd) (engine.piston_near_field) at omega."""
+    (absorbers.piston_transfer_factor) and the near field E(kd) (absorbers.piston_near_field) at omega."""
     import math
 
     from landsurge.sph import layout as L
-    from landsurge.sph.engine import piston_near_field, piston_transfer_factor, piston_velocity
+    from landsurge.sph.absorbers import piston_near_field, piston_transfer_factor, piston_velocity
 
     depth, g = 1.0, 9.81
     omega = math.sqrt(g * kd / depth * math.tanh(kd))
@@ -541,7 +542,7 @@ def test_piston_near_field_against_wavemaker_theory():
     form rather than the engine's tan-substituted one)."""
     import math
 
-    from landsurge.sph.engine import piston_near_field
+    from landsurge.sph.absorbers import piston_near_field
     for kd in (0.1, 0.3, 0.8, 1.2, 1.6, 2.0, 2.4, 3.0, 3.5, 3.99):
         omega_nd = math.sqrt(kd * math.tanh(kd))
         assert piston_near_field(omega_nd) == pytest.approx(_near_field_reference(kd), rel=1e-5), kd
@@ -561,8 +562,8 @@ def test_piston_mean_face_follows_the_oscillation_centre():
     """A face oscillating about a drifting centre, its phase offset from eta's extrema (as the near field's
     own part of eta offsets them): the mean from the last two extrema cancels the offset, the crest-to-crest
     drift carries it on.  Oracle: the centre the face was built from."""
-    from landsurge.sph.engine import (N_SCALARS, S_PISTON_EXTREMA, piston_mean_face, piston_wave_omega,
-                                      reset_piston_wave)
+    from landsurge.sph.layout import N_SCALARS, S_PISTON_EXTREMA
+    from landsurge.sph.absorbers import piston_mean_face, piston_wave_omega, reset_piston_wave
     scalars = np.zeros(N_SCALARS)
     reset_piston_wave(scalars)
     t = np.arange(0.0, 12.0, 0.001)
@@ -634,7 +635,7 @@ def _piston_wavemaker(kd, dx=0.1, stroke_amplitude=0.02, periods=6, x_end=None, 
 def test_piston_wavemaker_makes_the_linear_theory_wave(kd):
     """Oracle: linear wavemaker theory (Biesel & Suquet 1951; Dean & Dalrymple 1991, sec. 6.2).  A piston of
     stroke amplitude A makes a progressive wave of amplitude F(kd) A, F = 4 sinh^2 kd / (sinh 2kd + 2kd), in
-    phase with its velocity at the face; its near field adds E(kd) A (engine.piston_near_field, E > 0: the water
+    phase with its velocity at the face; its near field adds E(kd) A (absorbers.piston_near_field, E > 0: the water
     piles up as it is pushed in) in phase with its displacement.  This tests the moving wall that the slide and
     the piston use against the classic wavemaker result.  Measured (dx = 0.1 m, A = 0.02 m, periods 4-6): the
     part in phase with the velocity 0.782 at kd = 0.8 (F = 0.794, -1.5 %) and 1.484 at kd = 1.6 (F = 1.461,

@@ -11,7 +11,7 @@ import pytest
 from conftest import STUDIES
 from landsurge.sph import layout as L
 from landsurge.sph.cells import build_neighbour_list, sort_by_cell
-from landsurge.sph.engine import S_LIST_NEEDED
+from landsurge.sph.layout import S_LIST_NEEDED
 from landsurge.sph.layout import FLUID, REMOVED, WALL
 
 

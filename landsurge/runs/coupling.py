@@ -25,8 +25,8 @@ from landsurge.landslide.prescribed import PrescribedDynamics, PrescribedMotion
 from landsurge.scenes.schema import Scene
 from landsurge.scenes.slide import make_body, make_path
 from landsurge.sph import layout as L
-from landsurge.sph.engine import S_PISTON_HELD_STEPS, S_PISTON_X, S_PISTON_X_HIGH, S_PISTON_X_LOW, reset_piston_wave
-from landsurge.sph.scheme import build_scheme
+from landsurge.sph.layout import S_PISTON_HELD_STEPS, S_PISTON_X, S_PISTON_X_HIGH, S_PISTON_X_LOW
+from landsurge.sph.scheme import DampingZone, PistonAbsorber, build_scheme
 from landsurge.sph.solver import WaterSolver
 from landsurge.scenes.valley import build_valley_particles
 
@@ -143,39 +143,37 @@ def valley_sound_speed(scene: Scene, body: SlideBody | None, path: GroundPath) -
     return out
 
 
+def piston_absorber(scene: Scene, end, p) -> tuple[PistonAbsorber, float]:
+    """The absorbing piston of a valley's far end (absorbers.piston_velocity) and its face's start x: the long-wave
+    gain sqrt(g / d) and, for the linear-wave gain, the time scale sqrt(d / g) of its frequency, found from the
+    extrema of eta confirmed beyond a tenth of a spacing, with its near field taken out of eta if asked; eta from
+    the water within two spacings of the face, measured from the water's own top at the face at the start (the
+    lattice's top row, half a spacing under the still level), so that water at rest gives eta = 0 and the piston
+    stays put; its travel on the flat bed beyond x_m (half the damping zone inwards, damping_length_m less its own
+    thickness outwards, before the bed's closing fillet)."""
+    depth = scene.valley.water_level_m - scene.valley.end_bed_z_m
+    xs = p.x[p.body == L.PISTON_BODY]
+    face = float(xs.min()) - 0.5 * p.spacing
+    thickness = float(xs.max() - xs.min()) + p.spacing
+    linear = end.piston_gain == "linear_wave"
+    fluid_at_face = (p.kind == L.FLUID) & (p.x <= face) & (p.x >= face - 2.0 * p.spacing)
+    top = float(p.y[fluid_at_face].max()) if fluid_at_face.any() else scene.valley.water_level_m - 0.5 * p.spacing
+    return PistonAbsorber(gain_per_s=math.sqrt(scene.gravity_mps2 / depth),
+                          time_scale_s=math.sqrt(depth / scene.gravity_mps2) if linear else 0.0,
+                          extremum_band_m=0.1 * p.spacing, near_field=bool(linear and end.piston_near_field),
+                          level_m=top + 0.5 * p.spacing, band_m=2.0 * p.spacing, face_offset_m=0.5 * p.spacing,
+                          x_min_m=face - 0.5 * end.damping_length_m,
+                          x_max_m=end.x_m + end.damping_length_m - thickness - p.spacing), face
+
+
+def damping_zone(scene: Scene, end) -> DampingZone:
+    """The far end's sponge layer from the damping zone's start to x_m, at the scene's rate or 10 sqrt(g H) / L."""
+    rate = end.damping_rate_per_s or 10.0 * math.sqrt(scene.gravity_mps2 * scene.water_depth_m) / end.damping_length_m
+    return DampingZone(x0_m=end.damping_start_x_m, x1_m=end.x_m, rate_per_s=rate)
+
+
 class CoupledLandslide:
     """Water solver + slide body + its dynamics for a valley scene, advanced together step by step."""
-
-    def _set_up_piston(self, scene, end, p):
-        """The absorbing piston's parameters (engine.piston_velocity): the long-wave gain sqrt(g / d) and, for the
-        linear-wave gain, the time scale sqrt(d / g) of its frequency, the band of its extrema and whether its
-        near field is taken out of eta; eta from
-        the water within two spacings of the face, and its travel on the flat bed beyond x_m (half the damping
-        zone inwards, damping_length_m less its own thickness outwards, before the bed's closing fillet)."""
-        depth = scene.valley.water_level_m - scene.valley.end_bed_z_m
-        xs = p.x[p.body == L.PISTON_BODY]
-        face = float(xs.min()) - 0.5 * p.spacing
-        thickness = float(xs.max() - xs.min()) + p.spacing
-        self.params[L.P_PISTON_GAIN] = math.sqrt(scene.gravity_mps2 / depth)
-        # the frequency of the wave at the face from the extrema of eta, confirmed beyond a tenth of a spacing
-        linear = end.piston_gain == "linear_wave"
-        self.params[L.P_PISTON_TIME_SCALE] = math.sqrt(depth / scene.gravity_mps2) if linear else 0.0
-        self.params[L.P_PISTON_EXTREMUM_BAND] = 0.1 * p.spacing
-        # and the piston's own near field taken out of the eta it reads (engine.piston_near_field)
-        self.params[L.P_PISTON_NEAR_FIELD] = 1.0 if linear and end.piston_near_field else 0.0
-        # eta is measured from the water's own top at the face at the start (the lattice's top row, half a spacing
-        # under the still level), so that water at rest gives eta = 0 and the piston stays put
-        fluid_at_face = (p.kind == L.FLUID) & (p.x <= face) & (p.x >= face - 2.0 * p.spacing)
-        top = float(p.y[fluid_at_face].max()) if fluid_at_face.any() else scene.valley.water_level_m - 0.5 * p.spacing
-        self.params[L.P_PISTON_LEVEL] = top + 0.5 * p.spacing
-        self.params[L.P_PISTON_BAND] = 2.0 * p.spacing
-        self.params[L.P_PISTON_FACE_OFFSET] = 0.5 * p.spacing
-        self.params[L.P_PISTON_XMIN] = face - 0.5 * end.damping_length_m
-        self.params[L.P_PISTON_XMAX] = end.x_m + end.damping_length_m - thickness - p.spacing
-        sc = self.solver.scalars
-        sc[S_PISTON_X] = sc[S_PISTON_X_LOW] = sc[S_PISTON_X_HIGH] = face
-        reset_piston_wave(sc)
-        self.piston_start_x_m = face
 
     def piston_state(self) -> dict:
         """Where the absorbing piston went: its face's travel from the start, inwards (negative) and outwards,
@@ -203,20 +201,18 @@ class CoupledLandslide:
             solver_config = solver_config.model_copy(update={"walls": solver_config.walls.model_copy(
                 update={"contact_distance_factor": VALLEY_CONTACT_DISTANCE_FACTOR})})
         self.solver_config = solver_config
+        end = scene.valley.absorbing_end
+        damping = damping_zone(scene, end) if end is not None and end.damped else None
+        piston, face = piston_absorber(scene, end, p) if end is not None and end.active else (None, None)
         self.params, self.options, self.h = build_scheme(
             solver_config, dx=self.dx, spacing=p.spacing, rho0=scene.water.density_kgm3, c0=self.c0,
-            gravity=scene.gravity_mps2, water_depth=scene.water_depth_m, domain=p.domain)
-        end = scene.valley.absorbing_end
-        if end is not None and end.damped:
-            rate = end.damping_rate_per_s or 10.0 * math.sqrt(scene.gravity_mps2 * scene.water_depth_m) / \
-                end.damping_length_m
-            self.params[L.P_DAMP_X0] = end.damping_start_x_m
-            self.params[L.P_DAMP_X1] = end.x_m
-            self.params[L.P_DAMP_RATE] = rate
+            gravity=scene.gravity_mps2, water_depth=scene.water_depth_m, domain=p.domain, damping=damping,
+            piston=piston)
         self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options, vx=p.vx,
                                   vy=p.vy)
-        if end is not None and end.active:
-            self._set_up_piston(scene, end, p)
+        if piston is not None:
+            self.solver.start_piston(face)
+            self.piston_start_x_m = face
         self.dynamics = None
         self.loads = None
         self.last_fluid_force = (0.0, 0.0, 0.0, 0.0)  # (Q_along, Q_normal, Fx, Fz) of the last step
@@ -225,9 +221,9 @@ class CoupledLandslide:
             self.dynamics, self.loads = make_dynamics(scene, self.body, self.path,
                                                       min(0.25 * p.spacing, self.body.length_m / 100.0))
             self.max_path_s = self.path.length_m - self.body.length_m
-            self.n_slide = int(np.count_nonzero(p.body == 1))
+            self.n_slide = int(np.count_nonzero(p.body == L.SLIDE_BODY))
             self.stopped_at_profile_end = False
-            self._slide_index = self.solver.body_particles(1)
+            self._slide_index = self.solver.body_particles(L.SLIDE_BODY)
             self._slide_pids = self.solver.pid[self._slide_index].copy()
             self.place_slide()
 
@@ -241,13 +237,13 @@ class CoupledLandslide:
         """Array positions of the slide's particles (pid order): kept from the last step, and found again only
         when something re-sorted the arrays since (a step does, and so does ``refresh_pressure``)."""
         if not np.array_equal(self.solver.pid[self._slide_index], self._slide_pids):
-            self._slide_index = self.solver.body_particles(1)
+            self._slide_index = self.solver.body_particles(L.SLIDE_BODY)
         return self._slide_index
 
     def place_slide(self):
         d = self.dynamics
         x, z, vx, vz, ax, az, fx, fz = self.slide_kinematics(d.position_m, d.speed_mps, d.acceleration_mps2)
-        self.solver.set_wall_motion(1, x, z, vx, vz, ax, az, index=self.slide_index())
+        self.solver.set_wall_motion(L.SLIDE_BODY, x, z, vx, vz, ax, az, index=self.slide_index())
         self._factors = (fx, fz)
         return x, z
 

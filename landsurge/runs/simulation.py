@@ -25,7 +25,7 @@ from landsurge.scenes.schema import Scene
 from landsurge.sph import layout as L
 from landsurge.sph.corrections import free_surface_mask
 from landsurge.sph.diagnostics import max_fluid_speed, probe_pressure, surface_elevation, total_energy, water_front
-from landsurge.sph.engine import S_DT_CAPPED_STEPS, S_DT_MAX_SEEN, S_DT_MIN
+from landsurge.sph.layout import S_DT_CAPPED_STEPS, S_DT_MAX_SEEN, S_DT_MIN
 from landsurge.sph.scheme import build_scheme
 from landsurge.sph.solver import WaterSolver
 from landsurge.scenes.tank import build_tank_particles

@@ -15,7 +15,7 @@ from scipy.spatial import cKDTree
 
 from landsurge.landslide.body import SlideBody
 from landsurge.landslide.path import GroundPath
-from landsurge.sph.layout import FLUID, PISTON_BODY, WALL
+from landsurge.sph.layout import FLUID, PISTON_BODY, SLIDE_BODY, WALL
 from landsurge.sph.scheme import Domain
 from landsurge.scenes.tank import ParticleSet, hydrostatic_density, lattice_block
 
@@ -170,7 +170,7 @@ def ground_signed_distance(path: GroundPath, x, z, spacing):
 def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | None):
     """Fluid, ground-wall and slide particles of a valley scene.
 
-    Returns (ParticleSet, slide_xi, slide_eta): the slide's particles are the last ones (body id 1), their
+    Returns (ParticleSet, slide_xi, slide_eta): the slide's particles are the last ones (body SLIDE_BODY), their
     material coordinates in the same order; the coupling places them at the slide's position.
     """
     solver = scene.solver
@@ -250,7 +250,7 @@ def build_valley_particles(scene, dx, c0, path: GroundPath, body: SlideBody | No
         depth[n_f:] = np.maximum(level - y[n_f:], 0.0)
     rho = hydrostatic_density(depth, rho0, c0, solver.eos.gamma, g)
     mass = np.full(x.size, rho0 * volume)
-    bodies = np.concatenate([np.zeros(n_f, dtype=np.int64), wall_body, np.ones(n_s, dtype=np.int64)])
+    bodies = np.concatenate([np.zeros(n_f, dtype=np.int64), wall_body, np.full(n_s, SLIDE_BODY, dtype=np.int64)])
     margin = depth_walls + 4.0 * h
     zs = np.array([p[1] for p in profile])
     top = max(zs.max(), level) + 0.5 * (zs.max() - zmin) + 4.0 * h

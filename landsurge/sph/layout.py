@@ -89,7 +89,7 @@ P_XMIN = 19  # cell grid origin and extent = domain in which particles are kept
 P_YMIN = 20
 P_XMAX = 21
 P_YMAX = 22
-P_DX = 23
+P_SHIFT_DIV = 23  # particle shifting: the whole grad C where div r >= this (a full kernel), tangential below
 P_LJ_P1 = 24
 P_LJ_P2 = 25
 P_DT_MAX = 26
@@ -110,9 +110,10 @@ P_PISTON_TIME_SCALE = 39  # sqrt(d / g) at the piston (omega sqrt(d/g) = sqrt(kd
 P_PISTON_EXTREMUM_BAND = 40  # a crest or trough of eta at the piston counts once eta turned back by more than this
 P_PISTON_NEAR_FIELD = 41  # 1: eta less the piston's own near field (evanescent modes) before the gain; 0: eta as read
 P_SHIFT_A = 42  # particle shifting: dr = -A h |v| dt grad C (Skillen et al. 2013); 0: off
-P_SHIFT_DIV = 43  # particle shifting: the whole grad C where div r >= this (a full kernel), tangential below
-N_PARAMS = 44
-PISTON_BODY = 2  # body id of the absorbing piston (the slide is body 1)
+N_PARAMS = 43
+# body ids of wall particles: 0 the fixed walls and ground, then the moving bodies
+SLIDE_BODY = 1  # the landslide
+PISTON_BODY = 2  # the absorbing piston
 
 # options: integer choices
 O_KERNEL = 0
@@ -166,3 +167,52 @@ STATUS_NAMES = {
     STATUS_DENSITY: "density out of range (|rho/rho0 - 1| > 0.5)",
     STATUS_DT_COLLAPSE: "time step collapsed below 1e-6 of its initial value",
 }
+
+# ---------------------------------------------------------------- the time loop's running scalars
+# slots of the loop's running scalars (float64 array carried between calls)
+S_TIME = 0
+S_STEP = 1
+S_DT = 2
+S_DT_FIRST = 3
+S_REMOVED = 4
+S_MAX_DENSITY_ERROR = 5
+S_DT_CAPPED_STEPS = 6
+S_STATUS = 7
+S_STATUS_PARTICLE = 8
+S_DT_MIN = 9
+S_DT_MAX_SEEN = 10
+S_DRY_WALLS = 11  # dry wall particles in the last step (their SPH sums skipped)
+# where and when the largest density error of the run was reached: time, particle id, position, rho/rho0 - 1
+S_MAX_DENSITY_ERROR_TIME = 12
+S_MAX_DENSITY_ERROR_PARTICLE = 13
+S_MAX_DENSITY_ERROR_X = 14
+S_MAX_DENSITY_ERROR_Y = 15
+S_MAX_DENSITY_DEVIATION = 16
+# the absorbing piston: its face, the range its face travelled, steps it spent held at a travel limit
+S_PISTON_X = 17
+S_PISTON_X_LOW = 18
+S_PISTON_X_HIGH = 19
+S_PISTON_HELD_STEPS = 20
+# the Verlet lists: 1 while valid (0 forces a sort and a build), the sorted particles in the grid, the builds so
+# far, and (> the lists' width) the width a build needed: the loop stopped for the caller to widen the lists
+S_LIST_VALID = 21
+S_N_ACTIVE = 22
+S_LIST_BUILDS = 23
+S_LIST_NEEDED = 24
+# the absorbing piston's wave period from the extrema of eta at its face: the direction eta is going (+1 up, -1
+# down, 0 not yet known), its running extreme since the last turn and that extreme's time, the time of the last
+# confirmed extremum (-1: none yet) and the last two intervals between extrema (half periods; 0: none yet)
+S_PISTON_DIR = 25
+S_PISTON_EXT_VALUE = 26
+S_PISTON_EXT_T = 27
+S_PISTON_LAST_EXT_T = 28
+S_PISTON_HALF_PERIOD = 29
+S_PISTON_PREVIOUS_HALF_PERIOD = 30
+# the piston's face at eta's running extreme, at its last confirmed extremum and at the one before, and the number
+# of extrema confirmed: the mean position about which the face oscillates (for its near field)
+S_PISTON_EXT_FACE = 31
+S_PISTON_LAST_EXT_FACE = 32
+S_PISTON_PREVIOUS_EXT_FACE = 33
+S_PISTON_THIRD_EXT_FACE = 34
+S_PISTON_EXTREMA = 35
+N_SCALARS = 36

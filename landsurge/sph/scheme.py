@@ -35,12 +35,41 @@ class Domain:
     ymax: float
 
 
+@dataclass(frozen=True)
+class DampingZone:
+    """A sponge layer (absorbers.damp_velocities): fluid velocities relax between x0 and x1 at up to ``rate``."""
+
+    x0_m: float
+    x1_m: float
+    rate_per_s: float
+
+
+@dataclass(frozen=True)
+class PistonAbsorber:
+    """The absorbing piston's parameters (absorbers.piston_velocity): u = gain eta (the long-wave gain sqrt(g/d),
+    times the linear-wave factor when ``time_scale_s`` = sqrt(d/g) > 0), eta read from the water within ``band_m``
+    in front of the face (the face ``face_offset_m`` before its particles) above ``level_m``, extrema confirmed
+    beyond ``extremum_band_m``, the near field taken out when ``near_field``, the face kept in [x_min_m, x_max_m]."""
+
+    gain_per_s: float
+    time_scale_s: float
+    extremum_band_m: float
+    near_field: bool
+    level_m: float
+    band_m: float
+    face_offset_m: float
+    x_min_m: float
+    x_max_m: float
+
+
 def build_scheme(solver, *, dx: float, spacing: float, rho0: float, c0: float, gravity: float,
-                 water_depth: float, domain: Domain):
+                 water_depth: float, domain: Domain, damping: DampingZone | None = None,
+                 piston: PistonAbsorber | None = None):
     """Return (params, options, h) for a :class:`~landsurge.scenes.schema.SolverConfig`.
 
     ``dx`` is the lattice parameter d0 (h = h_over_dx * d0); ``spacing`` the distance from a wall face to
-    the first fluid row times two (the Lennard-Jones cut-off r0).
+    the first fluid row times two (the Lennard-Jones cut-off r0).  ``damping`` and ``piston``: an absorbing far
+    end's sponge layer and piston (none: off).
     """
     kspec = kernel_spec(solver.kernel.name)
     h = solver.kernel.h_over_dx * dx
@@ -75,10 +104,23 @@ def build_scheme(solver, *, dx: float, spacing: float, rho0: float, c0: float, g
     params[L.P_YMIN] = domain.ymin
     params[L.P_XMAX] = domain.xmax
     params[L.P_YMAX] = domain.ymax
-    params[L.P_DX] = dx
     params[L.P_WALL_VISC_FACTOR] = solver.walls.viscosity_factor
     contact = solver.walls.contact_distance_factor
     params[L.P_CONTACT_R0] = (contact or 0.0) * spacing
+    if damping is not None:
+        params[L.P_DAMP_X0] = damping.x0_m
+        params[L.P_DAMP_X1] = damping.x1_m
+        params[L.P_DAMP_RATE] = damping.rate_per_s
+    if piston is not None:
+        params[L.P_PISTON_GAIN] = piston.gain_per_s
+        params[L.P_PISTON_TIME_SCALE] = piston.time_scale_s
+        params[L.P_PISTON_EXTREMUM_BAND] = piston.extremum_band_m
+        params[L.P_PISTON_NEAR_FIELD] = 1.0 if piston.near_field else 0.0
+        params[L.P_PISTON_LEVEL] = piston.level_m
+        params[L.P_PISTON_BAND] = piston.band_m
+        params[L.P_PISTON_FACE_OFFSET] = piston.face_offset_m
+        params[L.P_PISTON_XMIN] = piston.x_min_m
+        params[L.P_PISTON_XMAX] = piston.x_max_m
 
     options = np.zeros(L.N_OPTIONS, dtype=np.int64)
     options[L.O_KERNEL] = kspec.kernel_id

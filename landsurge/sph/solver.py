@@ -12,10 +12,11 @@ import numpy as np
 
 from landsurge.sph import layout as L
 from landsurge.sph.cells import build_neighbour_list, sort_by_cell
-from landsurge.sph.engine import (N_SCALARS, S_DT, S_LIST_BUILDS, S_LIST_NEEDED, S_LIST_VALID, S_MAX_DENSITY_DEVIATION,
+from landsurge.sph.layout import (N_SCALARS, S_DT, S_LIST_BUILDS, S_LIST_NEEDED, S_LIST_VALID, S_MAX_DENSITY_DEVIATION,
                                   S_MAX_DENSITY_ERROR, S_MAX_DENSITY_ERROR_PARTICLE, S_MAX_DENSITY_ERROR_TIME,
                                   S_MAX_DENSITY_ERROR_X, S_MAX_DENSITY_ERROR_Y, S_REMOVED, S_STATUS, S_STATUS_PARTICLE,
                                   S_STEP, S_TIME)
+from landsurge.sph.absorbers import reset_piston_wave
 from landsurge.sph.engine import body_forces, run_steps
 from landsurge.sph.rates import evaluate
 
@@ -139,6 +140,13 @@ class WaterSolver:
         next step re-sorts the arrays)."""
         idx = np.flatnonzero((self.body == body_id) & (self.kind == L.WALL))
         return idx[np.argsort(self.pid[idx])]
+
+    def start_piston(self, face_x: float) -> None:
+        """The absorbing piston's start state in the loop's scalars: its face at ``face_x`` (and the range it has
+        travelled), its wave's period not yet known (absorbers.reset_piston_wave)."""
+        sc = self.scalars
+        sc[L.S_PISTON_X] = sc[L.S_PISTON_X_LOW] = sc[L.S_PISTON_X_HIGH] = face_x
+        reset_piston_wave(sc)
 
     def set_wall_motion(self, body_id, x, y, vx, vy, ax=0.0, ay=0.0, index=None):
         """Set a moving body's wall particles before the next step; values in increasing particle-id order.

@@ -96,7 +96,7 @@ def term_costs(n_fluid=20_000, steps=100, repeats=5) -> pd.DataFrame:
     are timed in turn, ``repeats`` blocks of ``steps`` steps each, and each keeps its fastest block (timings on
     a shared virtual machine vary by 20 %; interleaving exposes every case to the same noise).  The cost is
     given per particle, per water particle and per wet particle (water, and walls with water near them)."""
-    from landsurge.sph.engine import S_DRY_WALLS
+    from landsurge.sph.layout import S_DRY_WALLS
 
     sims = []
     for label, study, over in TERM_CASES:
