@@ -11,7 +11,8 @@ from landsurge.sph.cells import build_neighbour_list, sort_by_cell
 from landsurge.sph.corrections import reinitialise_density
 from landsurge.sph.kernels import KERNELS
 from landsurge.sph.rates import adami_wall_pressure, compute_pressure, compute_rates, evaluate
-from landsurge.sph.scheme import DIFFUSION_IDS, REINIT_IDS, VISCOSITY_IDS, WALL_IDS, Domain, build_scheme
+from landsurge.sph.choices import DIFFUSIONS, REINITS, VISCOSITIES, WALLS
+from landsurge.sph.scheme import Domain, build_scheme
 
 DX = 0.01
 RHO0 = 1000.0
@@ -164,7 +165,7 @@ def run_case(solver, seed=0, **particle_kw):
     return fields, kind, n_active, rates, p, rho, ref
 
 
-COMBOS = list(itertools.product(sorted(KERNELS), sorted(VISCOSITY_IDS), sorted(WALL_IDS), sorted(DIFFUSION_IDS),
+COMBOS = list(itertools.product(sorted(KERNELS), sorted(VISCOSITIES), sorted(WALLS), sorted(DIFFUSIONS),
                                 ["free_slip", "no_slip"]))
 
 
@@ -186,7 +187,7 @@ def test_rates_match_reference(kernel, viscosity, walls, diffusion, slip):
 
 
 @pytest.mark.parametrize("kernel", sorted(KERNELS))
-@pytest.mark.parametrize("walls", sorted(WALL_IDS))
+@pytest.mark.parametrize("walls", sorted(WALLS))
 @pytest.mark.parametrize("variant", ["xsph", "no_clamp_gamma", "wide_h", "contact", "wall_diffusion_antuono",
                                      "wall_diffusion_molteni", "shifting_antuono", "shifting_fourtakas"])
 def test_rates_other_options(kernel, walls, variant):
@@ -342,12 +343,12 @@ def test_antuono_diffusion_vanishes_for_a_linear_density_also_at_the_surface(ker
 
 
 @pytest.mark.parametrize("kernel", sorted(KERNELS))
-@pytest.mark.parametrize("method", sorted(REINIT_IDS))
+@pytest.mark.parametrize("method", sorted(REINITS))
 @pytest.mark.parametrize("fs_reset", [False, True])
 def test_density_filters_match_reference(kernel, method, fs_reset):
     solver = solver_config(kernel, walls="dynamic", reinit=method, fs_reset=fs_reset)
     params, options, h, ph = scheme(solver)
-    assert options[L.O_REINIT] == REINIT_IDS[method]
+    assert options[L.O_REINIT] == REINITS[method].option_id
     fields, kind, body = make_particles(2)
     fields, kind, body, n_active, cs, ce = sorted_state(fields, kind, body, params, options)
     rates = np.zeros((L.N_RATES, kind.size))

@@ -140,3 +140,23 @@ def test_scene_needs_one_geometry():
 
     with pytest.raises(SceneError, match="exactly one of tank"):
         scene_from_dict(data, "x.yaml")
+
+
+def test_solver_choice_names_are_the_registries():
+    """The schema allows exactly the registered names of each solver choice, each with its own compiled id, so
+    that a model added to a registry is a scene choice at once."""
+    import typing
+
+    from landsurge.scenes import schema
+    from landsurge.sph.choices import DIFFUSIONS, REINITS, VISCOSITIES, WALLS
+    from landsurge.sph.integrators import INTEGRATORS
+    from landsurge.sph.kernels import KERNELS
+
+    fields = {schema.KernelConfig: KERNELS, schema.ViscosityConfig: VISCOSITIES, schema.WallConfig: WALLS,
+              schema.DiffusionConfig: DIFFUSIONS, schema.ReinitConfig: REINITS, schema.IntegratorConfig: INTEGRATORS}
+    for model, registry in fields.items():
+        assert typing.get_args(model.model_fields["name"].annotation) == tuple(registry), model.__name__
+        assert model().name in registry
+    for registry in (VISCOSITIES, WALLS, DIFFUSIONS, REINITS):
+        ids = [spec.option_id for spec in registry.values()]
+        assert len(set(ids)) == len(ids) and all(spec.source for spec in registry.values())

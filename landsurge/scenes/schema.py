@@ -23,9 +23,18 @@ from typing import Literal, Optional, get_args
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from landsurge.sph.choices import DIFFUSIONS, REINITS, VISCOSITIES, WALLS
+from landsurge.sph.integrators import INTEGRATORS
+from landsurge.sph.kernels import KERNELS
+
 
 class SceneError(ValueError):
     """Bad scene input: the message names the file, the field and what is allowed."""
+
+
+def _choice(registry: dict):
+    """The allowed names of a solver choice: its registry's keys, in the registry's order."""
+    return Literal[tuple(registry)]
 
 
 class Strict(BaseModel):
@@ -34,12 +43,12 @@ class Strict(BaseModel):
 
 # ----------------------------------------------------------------------------- solver choices
 class KernelConfig(Strict):
-    name: Literal["quadratic", "wendland_c2", "cubic_spline"] = "wendland_c2"
+    name: _choice(KERNELS) = "wendland_c2"
     h_over_dx: float = Field(1.3, ge=1.0, le=2.5, description="smoothing length over particle spacing")
 
 
 class ViscosityConfig(Strict):
-    name: Literal["artificial", "laminar", "laminar+artificial", "none"] = "artificial"
+    name: _choice(VISCOSITIES) = "artificial"
     alpha: float = Field(0.02, ge=0.0, le=1.0, description="Monaghan artificial viscosity coefficient")
     nu_m2s: float = Field(1.0e-6, ge=0.0, le=1.0, description="laminar kinematic viscosity")
 
@@ -59,7 +68,7 @@ class EosConfig(Strict):
 
 
 class WallConfig(Strict):
-    name: Literal["adami", "dynamic", "lennard_jones"] = "adami"
+    name: _choice(WALLS) = "adami"
     pressure_clamp: bool = True
     slip: Literal["free_slip", "no_slip"] = "no_slip"
     viscosity_factor: float = Field(1.0, ge=0.0, le=10.0,
@@ -74,7 +83,7 @@ class WallConfig(Strict):
 
 
 class DiffusionConfig(Strict):
-    name: Literal["none", "molteni", "fourtakas", "antuono"] = "antuono"
+    name: _choice(DIFFUSIONS) = "antuono"
     delta: float = Field(0.1, ge=0.0, le=1.0)
     walls: bool = Field(False, description="the diffusion also between fluid and Adami dummy wall particles, with "
                         "the density of their extrapolated pressure (not with dynamic or Lennard-Jones walls); "
@@ -83,7 +92,7 @@ class DiffusionConfig(Strict):
 
 
 class ReinitConfig(Strict):
-    name: Literal["none", "shepard", "mls"] = "none"
+    name: _choice(REINITS) = "none"
     every_steps: int = Field(30, ge=1, le=100000)
 
 
@@ -107,7 +116,7 @@ class FreeSurfaceConfig(Strict):
 
 
 class IntegratorConfig(Strict):
-    name: Literal["symplectic", "predictor_corrector"] = "symplectic"
+    name: _choice(INTEGRATORS) = "symplectic"
     cfl: float = Field(0.2, gt=0.0, le=0.5)
     dt_fixed_s: Optional[float] = Field(None, gt=0.0, le=1.0, description="requested step; capped at the stable step")
     dt_max_s: float = Field(0.01, gt=0.0, le=1.0)

@@ -35,12 +35,12 @@ class IntegratorSpec:
 
 
 INTEGRATORS: dict[str, IntegratorSpec] = {
-    "predictor_corrector": IntegratorSpec(
-        "predictor_corrector", INTEGRATOR_PREDICTOR_CORRECTOR, 2,
-        "Monaghan (1989) J. Comput. Phys. 82; Gomez-Gesteira et al. (2010) J. Hydraul. Res. 48 sup1, eqs. 21-23"),
     "symplectic": IntegratorSpec(
         "symplectic", INTEGRATOR_SYMPLECTIC, 2,
         "Leimkuhler, Reich & Skeel (1996); Dominguez et al. (2022) Comp. Part. Mech. 9, eqs. 29-30"),
+    "predictor_corrector": IntegratorSpec(
+        "predictor_corrector", INTEGRATOR_PREDICTOR_CORRECTOR, 2,
+        "Monaghan (1989) J. Comput. Phys. 82; Gomez-Gesteira et al. (2010) J. Hydraul. Res. 48 sup1, eqs. 21-23"),
 }
 
 

@@ -6,15 +6,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from landsurge.sph import layout as L
+from landsurge.sph.choices import DIFFUSIONS, REINITS, VISCOSITIES, WALLS
 from landsurge.sph.integrators import integrator_spec
 from landsurge.sph.kernels import kernel_spec
 
-VISCOSITY_IDS = {"none": L.VISC_NONE, "artificial": L.VISC_ARTIFICIAL, "laminar": L.VISC_LAMINAR,
-                 "laminar+artificial": L.VISC_LAMINAR_ARTIFICIAL}
-WALL_IDS = {"dynamic": L.WALL_DYNAMIC, "adami": L.WALL_ADAMI, "lennard_jones": L.WALL_LENNARD_JONES}
-DIFFUSION_IDS = {"none": L.DIFF_NONE, "molteni": L.DIFF_MOLTENI, "fourtakas": L.DIFF_FOURTAKAS,
-                 "antuono": L.DIFF_ANTUONO}
-REINIT_IDS = {"none": L.REINIT_NONE, "shepard": L.REINIT_SHEPARD, "mls": L.REINIT_MLS}
 
 # The Verlet lists hold every pair within 2h + SKIN_OVER_H h and are rebuilt (with the cell sort) when some
 # particle has moved SKIN_OVER_H h / 2 since the last build (engine.run_steps).  The cells are 2h + skin wide so
@@ -124,11 +119,11 @@ def build_scheme(solver, *, dx: float, spacing: float, rho0: float, c0: float, g
 
     options = np.zeros(L.N_OPTIONS, dtype=np.int64)
     options[L.O_KERNEL] = kspec.kernel_id
-    options[L.O_VISCOSITY] = VISCOSITY_IDS[solver.viscosity.name]
-    options[L.O_WALL] = WALL_IDS[solver.walls.name]
-    options[L.O_DIFFUSION] = DIFFUSION_IDS[solver.density_diffusion.name]
+    options[L.O_VISCOSITY] = VISCOSITIES[solver.viscosity.name].option_id
+    options[L.O_WALL] = WALLS[solver.walls.name].option_id
+    options[L.O_DIFFUSION] = DIFFUSIONS[solver.density_diffusion.name].option_id
     options[L.O_DIFFUSION_WALLS] = int(solver.density_diffusion.walls and solver.walls.name == "adami")
-    options[L.O_REINIT] = REINIT_IDS[solver.density_reinit.name]
+    options[L.O_REINIT] = REINITS[solver.density_reinit.name].option_id
     options[L.O_REINIT_EVERY] = solver.density_reinit.every_steps
     options[L.O_INTEGRATOR] = integrator_spec(solver.integrator.name).integrator_id
     options[L.O_FREE_SURFACE_RESET] = int(solver.free_surface.reset_density)
