@@ -353,7 +353,8 @@ def convergence_command(scene_file, levels, dx_coarse, out_dir, assignments, for
 def report_command(result_dir, no_animation):
     """Rebuild the PDF report of a case folder (summary.json + scene.json) or of a batch folder (batch.json)
     from its result files, without rerunning anything."""
-    from landsurge.reports.report import build_batch_report, build_case_report
+    from landsurge.reports.batch_report import build_batch_report
+    from landsurge.reports.case import build_case_report
 
     result_dir = Path(result_dir)
     if (result_dir / "batch.json").is_file():

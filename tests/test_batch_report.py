@@ -14,11 +14,11 @@ from matplotlib.figure import Figure
 from pypdf import PdfReader
 
 from conftest import STUDIES
-from landsurge.reports import report
+from landsurge.reports import batch_report, pages
 from landsurge.workflows.batch import CASE_INPUTS_FILE, prepare_cases, run_batch, summary_columns, write_summary
 from landsurge.output.files import write_summary_json
-from landsurge.reports.report import (RESULTS, build_batch_report, build_case_report, cases_varying_only,
-                                      most_common_values)
+from landsurge.reports.batch_report import RESULTS, build_batch_report, cases_varying_only, most_common_values
+from landsurge.reports.case import build_case_report
 from landsurge.workflows.table import read_case_table
 
 BASE = STUDIES / "reservoir_landslide.yaml"
@@ -72,19 +72,19 @@ def captured_drawings(monkeypatch, folder):
     """Build the batch report of ``folder`` and return {PNG name: the draw function of that graphic}, to draw
     again on a Figure and read its data."""
     drawings = {}
-    place = report._Graphics.place
+    place = pages._Graphics.place
 
     def recording_place(self, fig, rect, draw, png_name):
         drawings[png_name] = draw
         return place(self, fig, rect, draw, png_name)
 
-    monkeypatch.setattr(report._Graphics, "place", recording_place)
+    monkeypatch.setattr(pages._Graphics, "place", recording_place)
     pdf = build_batch_report(folder)
     return drawings, pdf
 
 
 def drawn(draw):
-    fig = Figure(figsize=report.PAGE)
+    fig = Figure(figsize=pages.PAGE)
     draw(fig)
     return fig
 
@@ -209,8 +209,8 @@ def test_a_colour_over_one_value_is_stated_not_drawn(tmp_path, monkeypatch):
     # different cross-sections: a colour bar from the smallest to the largest
     table = pd.DataFrame([case_row("base"), case_row("small", length=30.0, thickness=8.0),
                           case_row("large", length=50.0)])
-    colour = report._volume(table, {"input_columns": PATHS})
-    fig = drawn(report._draw_amplitude_vs_impact(table, *colour, [(DENSITY, DENSITY)]))
+    colour = batch_report._volume(table, {"input_columns": PATHS})
+    fig = drawn(batch_report._draw_amplitude_vs_impact(table, *colour, [(DENSITY, DENSITY)]))
     assert len(fig.axes) == 3 and fig.get_suptitle() == ""
     colours = fig.axes[0].collections[0]
     assert (colours.norm.vmin, colours.norm.vmax) == (240.0, 500.0)

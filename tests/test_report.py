@@ -12,7 +12,9 @@ from pypdf import PdfReader
 
 from conftest import STUDIES
 from landsurge.cli import report_command
-from landsurge.reports.report import build_batch_report, build_case_report, fmt, sound_speed_advice
+from landsurge.reports.batch_report import build_batch_report
+from landsurge.reports.case import build_case_report, sound_speed_advice
+from landsurge.reports.pages import fmt
 from landsurge.workflows.runner import run_scene
 from landsurge.scenes.schema import load_scene
 from landsurge.runs.surface import free_surface_lines, height_profile
@@ -231,7 +233,7 @@ def _lowest_text(draw):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from landsurge.reports.report import PAGE
+    from landsurge.reports.pages import PAGE
 
     fig = Figure(figsize=PAGE)
     renderer = FigureCanvasAgg(fig).get_renderer()
@@ -242,7 +244,7 @@ def _lowest_text(draw):
 def test_summary_page_text_stays_above_the_footer(valley_run, tmp_path):
     """Nothing on the summary page runs into the footer (its rule at 0.045 of the page height): a few warnings
     are drawn there in the largest type that fits, many go on a page of their own."""
-    from landsurge.reports.report import _Case, _title_page
+    from landsurge.reports.case import _Case, _title_page
 
     folder = tmp_path / "case"
     shutil.copytree(valley_run, folder)

@@ -14,8 +14,8 @@ from matplotlib.figure import Figure
 from conftest import STUDIES
 from landsurge.cli import main, screening_command
 from landsurge.reports.landslide_plots import run_speed_scale, run_water_speeds, snapshot_figure, water_speed_scale
-from landsurge.reports.report import (PAGE, SNAPSHOTS_PER_PAGE, _Case, _Graphics, _provenance_page, _snapshot_pages,
-                                      _validity_value, snapshot_page_split)
+from landsurge.reports.case import _Case, _provenance_page, _snapshot_pages, _validity_value, snapshot_page_split
+from landsurge.reports.pages import PAGE, SNAPSHOTS_PER_PAGE, _Graphics
 from landsurge.scenes.schema import Scene
 from landsurge.screening.equations import distinct_digits, validity_text
 from test_report import _texts, valley_report, valley_run  # noqa: F401  (module fixtures: small real runs)
@@ -177,7 +177,7 @@ def test_a_few_long_warnings_stay_on_the_summary_page(valley_run, tmp_path):  # 
     late run-up, the screening outside its ranges) stay on page 1, above the footer, in readable type."""
     import shutil
 
-    from landsurge.reports.report import WARNING_SIZES, _title_page, _warnings
+    from landsurge.reports.case import WARNING_SIZES, _title_page, _warnings
     from test_report import _lowest_text
 
     folder = tmp_path / "case"

@@ -10,7 +10,7 @@ from pypdf import PdfReader
 
 from conftest import STUDIES
 from landsurge.landslide.body import SlideBody
-from landsurge.reports.report import build_case_report
+from landsurge.reports.case import build_case_report
 from landsurge.workflows.runner import far_bank_warning, run_scene, write_screening
 from landsurge.scenes.schema import load_scene
 from landsurge.runs.wave_records import highest_wave, hysteresis_band, zero_upcrossing_waves
@@ -177,7 +177,7 @@ def test_a_cut_off_run_up_has_no_expected_error(monkeypatch):
 def test_the_batch_report_marks_an_overtopped_run_up_as_a_lower_bound(tmp_path):
     from test_batch_report import case_row, write_batch_folder
 
-    from landsurge.reports.report import build_batch_report
+    from landsurge.reports.batch_report import build_batch_report
 
     rows = [case_row("base"), case_row("dense", density=3000.0)]
     rows[1]["runup_status"] = "overtopped"

@@ -251,7 +251,7 @@ def snapshot_figure(scene, data, *, vmax=None, spacing=None) -> Figure:
     """One snapshot as a figure: the water coloured by speed on the shared scale ``vmax`` (m/s; the snapshot's
     own largest speed when None), the slide, the ground and the free surface, to scale, as on the report's
     snapshot pages; the colour bar as tall as the plot."""
-    from landsurge.reports.report import _surface, _valley_limits, draw_particles
+    from landsurge.reports.panels import _surface, _valley_limits, draw_particles
 
     spacing = float(spacing or scene.resolution.dx_m)
     fig = Figure(figsize=(8.0, 3.6), dpi=DPI)

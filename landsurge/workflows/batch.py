@@ -790,7 +790,7 @@ def run_batch(table_path, out_dir=None, *, workers: Optional[int] = None, schedu
 def _batch_report(out_dir: Path, echo) -> None:
     """The batch's report.pdf; a report that cannot be built never loses the batch's results (the reason is
     printed and written to report_error.txt; `landsurge report DIR` retries)."""
-    from landsurge.reports.report import build_batch_report
+    from landsurge.reports.batch_report import build_batch_report
 
     try:
         path = build_batch_report(out_dir)

@@ -162,7 +162,7 @@ def bench_render(n=100_000, repeats=3) -> dict:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from landsurge.reports.report import draw_particles
+    from landsurge.reports.panels import draw_particles
     from landsurge.runs.surface import free_surface_lines, synthetic_water_body
 
     data = synthetic_water_body(n)

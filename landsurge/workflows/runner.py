@@ -57,7 +57,7 @@ def _report(out_dir) -> None:
     import sys
     import traceback
 
-    from landsurge.reports.report import build_case_report
+    from landsurge.reports.case import build_case_report
 
     try:
         build_case_report(out_dir)
