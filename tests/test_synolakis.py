@@ -51,6 +51,8 @@ def test_the_measured_runups_the_targets_use():
     assert wv.measured_runup(0.3)[0] == 0.55
     assert wv.measured_runup(0.1)[0] == pytest.approx((0.270 + 0.288 + 0.274) / 3)    # H/d 0.090, 0.094, 0.097
     assert wv.measured_runup(0.2)[0] == pytest.approx((0.409 + 0.425 + 0.426) / 3)    # H/d 0.188, 0.188, 0.193
+    # the low wave against the experiments within 10 % of its height, not the whole range 0.005-0.028 of H/d
+    assert wv.measured_runup(0.0185)[0] == pytest.approx((0.063 + 0.074 + 0.075 + 0.078 + 0.076) / 5)
     profiles = wv.synolakis_profile_data()
     assert sorted(profiles[np.isclose(profiles["H_over_d"], 0.3)]["t_over_T"].unique()) == [15, 20, 25, 30]
 

@@ -274,14 +274,17 @@ def test_a_reported_row_is_neither_a_pass_nor_a_failure(tmp_path):
 
 def test_validate_runs_the_laboratory_waves_at_their_spacings():
     """`landsurge validate` runs the Zhou & Teng slide and the Synolakis beach too: the validation spacings (5 mm;
-    d/20 at H/d 0.3, 0.1 and 0.2), and with --quick the CI variants (9.5 mm; d/20 -> d/10, H/d 0.3 only)."""
+    d/20 at H/d 0.3, 0.1 and 0.2; d/18 at the low wave H/d 0.0185, without snapshots or frames), and with --quick
+    the CI variants (9.5 mm; d/20 -> d/10, H/d 0.3 only)."""
     from landsurge.workflows.validate import wave_runs
 
     full = {r.folder: r.scene for r in wave_runs(quick=False)}
     assert full["submarine_slide_zhou_teng"].resolution.dx_m == 0.005
     beach = {k: s for k, s in full.items() if k.startswith("solitary_runup_synolakis")}
-    assert sorted(beach) == ["solitary_runup_synolakis_H0p1", "solitary_runup_synolakis_H0p2",
-                             "solitary_runup_synolakis_H0p3"]
+    assert sorted(beach) == ["solitary_runup_synolakis_H0p0185", "solitary_runup_synolakis_H0p1",
+                             "solitary_runup_synolakis_H0p2", "solitary_runup_synolakis_H0p3"]
+    low = beach.pop("solitary_runup_synolakis_H0p0185")
+    assert low.resolution.dx_m == pytest.approx(0.15 / 18, rel=1e-5) and low.output.animation_frames == 0
     assert all(s.resolution.dx_m == pytest.approx(0.0075) for s in beach.values())
     quick = {r.folder: r.scene for r in wave_runs(quick=True)}
     assert quick["submarine_slide_zhou_teng"].resolution.dx_m == 0.0095

@@ -214,7 +214,12 @@ def measures_for(study: str, out_dir: Path) -> list[Measure]:
 # laboratory waves (landsurge.workflows.wave_validation): spacings of the full runs and of the quick (CI) set
 ZHOU_TENG_DX = {"full": 0.005, "quick": 0.0095}
 SYNOLAKIS_DX_OVER_D = {"full": 1.0 / 20.0, "quick": 1.0 / 10.0}
-SYNOLAKIS_HEIGHTS = {"full": (0.3, 0.1, 0.2), "quick": (0.3,)}
+SYNOLAKIS_HEIGHTS = {"full": (0.3, 0.1, 0.2, 0.0185), "quick": (0.3,)}
+# the non-breaking wave only 0.0185 d high, a resolution limit measured rather than a target: the finest spacing
+# whose run finishes in about half an hour on 2 cores (its run is twice as long as the others', its crest starts
+# 2.5 times as far from the toe), without snapshots or animation frames
+SYNOLAKIS_LOW = {"h_over_d": 0.0185, "dx_over_d": 1.0 / 18.0,
+                 "overrides": ("output.snapshot_times_s=[]", "output.animation_frames=0")}
 
 
 @dataclass(frozen=True)
@@ -241,7 +246,10 @@ def wave_runs(quick: bool) -> list[WaveRun]:
     base = load_scene(study_path(wv.SYNOLAKIS))
     depth = wv.BeachGeometry.of(base).depth_m
     for h in SYNOLAKIS_HEIGHTS[key]:
-        scene = wv.synolakis_scene(h, [f"resolution.dx_m={SYNOLAKIS_DX_OVER_D[key] * depth:.6g}", *over])
+        low = h == SYNOLAKIS_LOW["h_over_d"]
+        dx_over_d = SYNOLAKIS_LOW["dx_over_d"] if low else SYNOLAKIS_DX_OVER_D[key]
+        extra = SYNOLAKIS_LOW["overrides"] if low else ()
+        scene = wv.synolakis_scene(h, [f"resolution.dx_m={dx_over_d * depth:.6g}", *over, *extra])
         runs.append(WaveRun(scene.name, wv.SYNOLAKIS, scene,
                             lambda d, h=h, name=scene.name: wv.synolakis_measures(d, h, study=name)))
     return runs

@@ -236,8 +236,9 @@ PROFILE_RMS_TOL = 0.03          # in units of d
 RUNUP_TOL = {0.3: 0.10, 0.1: 0.15, 0.2: 0.15}
 # the measured run-up at H/d = 0.3: the two experiments at H/d 0.294 and 0.298 (0.542, 0.551) and the 0.55
 RUNUP_AT_03 = 0.55
-# the other heights are compared with the mean of the experiments within this much H/d of them
-RUNUP_NEIGHBOURHOOD = 0.015
+# the other heights are compared with the mean of the experiments within this fraction of their H/d (R/d grows as
+# (H/d)^1.25, so a fixed H/d window would average a low wave with waves several times its height)
+RUNUP_NEIGHBOURHOOD_FRACTION = 0.10
 
 
 def synolakis_runup_data() -> pd.DataFrame:
@@ -253,9 +254,9 @@ def measured_runup(h_over_d: float) -> tuple[float, str]:
     if abs(h_over_d - 0.3) < 1e-9:
         return RUNUP_AT_03, "measured at H/d 0.294-0.298: 0.542, 0.551"
     data = synolakis_runup_data()
-    near = data[(data["H_over_d"] - h_over_d).abs() <= RUNUP_NEIGHBOURHOOD + 1e-9]
+    near = data[(data["H_over_d"] - h_over_d).abs() <= RUNUP_NEIGHBOURHOOD_FRACTION * h_over_d + 1e-9]
     if near.empty:
-        raise ValueError(f"no Synolakis experiment within {RUNUP_NEIGHBOURHOOD} of H/d = {h_over_d}")
+        raise ValueError(f"no Synolakis experiment within {RUNUP_NEIGHBOURHOOD_FRACTION:.0%} of H/d = {h_over_d}")
     points = ", ".join(f"{h:g}: {r:g}" for h, r in zip(near["H_over_d"], near["R_over_d"]))
     return float(near["R_over_d"].mean()), f"mean of the experiments at H/d {points}"
 
