@@ -48,7 +48,7 @@ def scene_lengths(scene) -> tuple[float, Optional[float]]:
     """(water depth H, slide thickness T or None) of a validated scene."""
     thickness = None
     if scene.slide is not None:
-        from landsurge.scenes.schema import slide_shape
+        from landsurge.scenes.slide import slide_shape
 
         thickness = float(slide_shape(scene.slide).thickness_m)
     return float(scene.water_depth_m), thickness

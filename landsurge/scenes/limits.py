@@ -106,7 +106,7 @@ def geometry_terms(scene, path=None) -> dict:
     area = sum((x[i + 1] - x[i]) * 0.5 * (depth[i] + depth[i + 1]) for i in range(len(x) - 1))
     slide_area = slide_length = 0.0
     if scene.slide is not None:
-        from landsurge.scenes.schema import slide_shape
+        from landsurge.scenes.slide import slide_shape
 
         shape = slide_shape(scene.slide)
         slide_area, slide_length = shape.area_m2, shape.length_m

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from landsurge.landslide.body import SlideBody
 from landsurge.landslide.path import GroundPath
-from landsurge.scenes.schema import Scene, slide_shape
+from landsurge.scenes.schema import Scene, SlideConfig
 
 
 def make_path(scene: Scene) -> GroundPath:
@@ -16,3 +16,14 @@ def make_body(scene: Scene, path: GroundPath) -> SlideBody:
     return SlideBody(slide_shape(sl), path, kind=sl.kind, density_kgm3=sl.density_kgm3,
                      water_level_m=scene.valley.water_level_m, water_density_kgm3=scene.water.density_kgm3,
                      gravity_mps2=scene.gravity_mps2, n_slices=sl.slices)
+
+
+def slide_shape(slide: SlideConfig):
+    """The slide's cross-section (landslide.body.SlideShape) from its scene block."""
+    from landsurge.landslide.body import SlideShape
+
+    if slide.shape == "rectangle":
+        return SlideShape.rectangle(slide.length_m, slide.thickness_m)
+    if slide.shape == "wedge":
+        return SlideShape.wedge(slide.length_m, slide.thickness_m, slide.apex_fraction)
+    return SlideShape.polygon(slide.vertices_m)

@@ -748,9 +748,9 @@ def _bound(value: float, upper: bool) -> str:
 
 def scene_allowed_ranges(scene, specs: Optional[dict[str, ColumnSpec]] = None) -> dict[str, str]:
     """The 'allowed range' text of the fields a valley scene's geometry limits (its water level, the
-    slide's start, the spacing, the gauges' x), from :func:`landsurge.scenes.schema.valley_ranges`, the ranges
-    :func:`landsurge.scenes.schema.check_valley` checks; empty for a tank scene."""
-    from landsurge.scenes.schema import DEPTH_PARTICLES, THICKNESS_PARTICLES, valley_ranges
+    slide's start, the spacing, the gauges' x), from :func:`landsurge.scenes.checks.valley_ranges`, the ranges
+    :func:`landsurge.scenes.checks.check_valley` checks; empty for a tank scene."""
+    from landsurge.scenes.checks import DEPTH_PARTICLES, THICKNESS_PARTICLES, valley_ranges
 
     if scene.valley is None:
         return {}
