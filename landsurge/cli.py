@@ -44,7 +44,8 @@ def main():
 def run(scene_file, out_dir, dx_m, t_end_s, assignments, fidelity, target_error, target_measure, progress, live,
         live_every_s):
     """Run SCENE_FILE and write summary.json, timeseries.csv/.xlsx, probe PNGs and VTK snapshots."""
-    from landsurge.scenes.schema import SceneError, load_scene
+    from landsurge.scenes.loading import load_scene
+    from landsurge.scenes.schema import SceneError
 
     given = [name for name, v in (("--dx", dx_m), ("--fidelity", fidelity), ("--target-error", target_error))
              if v is not None]
@@ -198,7 +199,7 @@ def _screening_lines(summary, out_dir) -> list:
     validity ranges, with the inputs outside them (from screening.json)."""
     import json
 
-    from landsurge.screening.equations import validity_verdict
+    from landsurge.screening.text import validity_verdict
 
     values = [template.format(f"{summary[key]:.3g}") for key, template in SCREENING_VALUES
               if isinstance(summary.get(key), (int, float)) and not isinstance(summary.get(key), bool)]
@@ -229,7 +230,8 @@ def _runup_note(summary) -> str:
 def _scene_for_target(scene_file, overrides, scene, target, measure):
     """The scene at the coarsest resolution level the convergence data says meets ``target``."""
     from landsurge.scenes.fidelity import FidelityError, dx_for_level, level_for_target, scene_kind, scene_lengths
-    from landsurge.scenes.schema import SceneError, load_scene
+    from landsurge.scenes.loading import load_scene
+    from landsurge.scenes.schema import SceneError
 
     try:
         choice = level_for_target(scene_kind(scene), target, measure)
@@ -399,9 +401,11 @@ def screening_command(scene_file, as_json, three_d, **values):
     import json
     import math
 
-    from landsurge.scenes.schema import SceneError, load_scene
-    from landsurge.screening.equations import (CLI_FIELDS, REQUIRED_WITHOUT_SCENE, ScreeningInputError, ScreeningInputs,
-                                               _finite, flag, format_table, scene_inputs, screen)
+    from landsurge.scenes.loading import load_scene
+    from landsurge.scenes.schema import SceneError
+    from landsurge.screening.adapter import scene_inputs
+    from landsurge.screening.equations import ScreeningInputError, ScreeningInputs, _finite, screen
+    from landsurge.screening.text import CLI_FIELDS, REQUIRED_WITHOUT_SCENE, flag, format_table
 
     info = {}
     given = {k: v for k, v in values.items() if v is not None}

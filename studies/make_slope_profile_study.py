@@ -11,7 +11,7 @@ profile's 40 m bends allow soil slides up to 10 m thick, so no soil case is thic
 """
 from pathlib import Path
 
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 from landsurge.workflows.table import write_case_table
 
 HERE = Path(__file__).resolve().parent

@@ -25,7 +25,8 @@ import pytest
 import yaml
 
 from landsurge.workflows.runner import run_scene
-from landsurge.scenes.schema import SceneError, scene_from_dict
+from landsurge.scenes.loading import scene_from_dict
+from landsurge.scenes.schema import SceneError
 from landsurge.workflows.validate import study_path
 
 

@@ -17,7 +17,8 @@ from landsurge.cli import batch_command, template_command
 from landsurge.workflows.batch import (RESULT_COLUMNS, SCREEN_COLUMNS, prepare_cases, run_batch, run_case,
                                        summary_columns)
 from landsurge.workflows.runner import run_scene
-from landsurge.scenes.schema import Scene, load_scene
+from landsurge.scenes.loading import load_scene
+from landsurge.scenes.schema import Scene
 from landsurge.workflows.table import TableError, read_case_table
 
 BASE = STUDIES / "reservoir_landslide.yaml"

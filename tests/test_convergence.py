@@ -12,7 +12,8 @@ from click.testing import CliRunner
 from landsurge.scenes import fidelity
 from landsurge.cli import main
 from landsurge.workflows.convergence import ConvergenceMeasure, analyse, observed_orders, richardson, run_convergence
-from landsurge.scenes.schema import SceneError, load_scene
+from landsurge.scenes.loading import load_scene
+from landsurge.scenes.schema import SceneError
 from landsurge.workflows.validate import study_path
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import STUDIES
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 from landsurge.runs.simulation import Simulation
 from landsurge.sph import layout as L
 

@@ -41,7 +41,8 @@ from landsurge.runs.coupling import SLIDE_SPEED_MACH_FACTOR, valley_sound_speed
 from landsurge.scenes.slide import make_body, make_path
 from landsurge.landslide.path import GroundPath
 from landsurge.workflows.runner import run_scene
-from landsurge.scenes.schema import SceneError, load_scene, scene_from_dict
+from landsurge.scenes.loading import load_scene, scene_from_dict
+from landsurge.scenes.schema import SceneError
 
 G = 9.81
 DENSITY_BOUND = 0.03  # docs/validation.md: the default preset keeps abs(rho/rho0 - 1) <= 3 %
@@ -476,7 +477,7 @@ def test_particle_estimate_matches_the_built_particles():
 
 def test_memory_estimate_bounds_a_real_run(tmp_path):
     """A 130,000-particle tank run in a fresh process: its peak RSS stays below the estimate."""
-    code = ("import resource, sys; from landsurge.scenes.schema import load_scene; from landsurge.runs.simulation import Simulation; "
+    code = ("import resource, sys; from landsurge.scenes.loading import load_scene; from landsurge.runs.simulation import Simulation; "
             f"s = load_scene({str(STUDIES / 'still_tank.yaml')!r}, ['resolution.dx_m=0.004', 'time.t_end_s=2e-5', "
             "'time.output_interval_s=1e-5', 'output.snapshot_interval_s=null', 'output.progress=false']); "
             f"Simulation(s).run({str(tmp_path)!r}, progress=False); "
@@ -504,7 +505,7 @@ def test_the_finest_spacing_that_fits_runs_within_its_memory(tmp_path, monkeypat
     scene = load_scene(STUDIES / "still_tank.yaml", [f"resolution.dx_m={allowed}"])
     est = limits.estimate(scene)
     assert est["bytes"] <= limits.USABLE_FRACTION * available_gb * 1e9
-    code = ("import json, resource; from landsurge.scenes.schema import load_scene; from landsurge.runs.simulation import Simulation; "
+    code = ("import json, resource; from landsurge.scenes.loading import load_scene; from landsurge.runs.simulation import Simulation; "
             f"s = load_scene({str(STUDIES / 'still_tank.yaml')!r}, ['resolution.dx_m={allowed}', 'time.t_end_s=1e-5', "
             "'time.output_interval_s=5e-6', 'output.snapshot_interval_s=null', 'output.progress=false']); "
             f"r = Simulation(s).run({str(tmp_path)!r}, progress=False); "

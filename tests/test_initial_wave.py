@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from landsurge.runs.coupling import CoupledLandslide
-from landsurge.scenes.schema import SceneError, scene_from_dict
+from landsurge.scenes.loading import scene_from_dict
+from landsurge.scenes.schema import SceneError
 from landsurge.sph import layout as L
 
 G = 9.81

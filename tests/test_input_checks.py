@@ -12,7 +12,8 @@ from click.testing import CliRunner
 from conftest import STUDIES
 from landsurge.workflows.batch import prepare_cases
 from landsurge.cli import main
-from landsurge.scenes.schema import SceneError, load_scene
+from landsurge.scenes.loading import load_scene
+from landsurge.scenes.schema import SceneError
 from landsurge.workflows.table import TableError, arithmetic_formula_value, read_case_table, write_template
 from test_batch import write_xlsx  # a workbook as openpyxl writes it: formulas without a stored value
 
@@ -151,7 +152,7 @@ def test_duplicate_key_in_a_set_value():
 
 
 def test_yaml_merge_keys_may_still_override():
-    from landsurge.scenes.schema import load_yaml_text
+    from landsurge.scenes.loading import load_yaml_text
 
     assert load_yaml_text("base: &b {a: 1, b: 2}\nx: {<<: *b, a: 3}\n")["x"] == {"a": 3, "b": 2}
 

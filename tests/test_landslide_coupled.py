@@ -11,7 +11,7 @@ from conftest import STUDIES
 from landsurge.landslide.dynamics import SlideDynamics
 from landsurge.landslide.prescribed import PrescribedMotion
 from landsurge.workflows.runner import run_scene
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 from landsurge.runs.valley_simulation import ValleySimulation
 
 SUMMARY_KEYS = ["max_slide_speed_mps", "time_of_max_slide_speed_s", "max_slide_acceleration_mps2", "slide_distance_m",

@@ -8,7 +8,7 @@ import pytest
 
 from conftest import STUDIES
 from landsurge.workflows.runner import run_scene
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 
 
 def test_reservoir_study_coarse(tmp_path):

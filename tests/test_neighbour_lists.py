@@ -73,7 +73,7 @@ def test_lists_hold_exactly_the_pairs_within_the_radius(reach):
 
 
 def zhou(dx, *extra):
-    from landsurge.scenes.schema import load_scene
+    from landsurge.scenes.loading import load_scene
     from landsurge.runs.simulation import Simulation
 
     scene = load_scene(STUDIES / "dam_break_zhou.yaml", [f"resolution.dx_m={dx}", "output.progress=false",

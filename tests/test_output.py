@@ -327,7 +327,7 @@ def test_probe_plot_overlays_every_experiment_of_a_probe(tmp_path):
     import matplotlib.image as mpimg
 
     from landsurge.reports.probe_plots import plot_probes
-    from landsurge.scenes.schema import load_scene
+    from landsurge.scenes.loading import load_scene
 
     scene = load_scene(Path(__file__).resolve().parent.parent / "studies" / "dam_break_martin_moyce.yaml")
     (tmp_path / "scene.json").write_text(json.dumps(scene.model_dump(mode="json")))
@@ -346,7 +346,7 @@ def test_probe_axes_name_the_experiments_own_length_scale():
     from pathlib import Path
 
     from landsurge.reports.probe_plots import scalings
-    from landsurge.scenes.schema import load_scene
+    from landsurge.scenes.loading import load_scene
 
     studies = Path(__file__).resolve().parent.parent / "studies"
     zhou = load_scene(studies / "dam_break_zhou.yaml")

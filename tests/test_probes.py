@@ -11,7 +11,8 @@ import pytest
 import yaml
 
 from conftest import STUDIES
-from landsurge.scenes.schema import SceneError, load_scene, scene_from_dict
+from landsurge.scenes.loading import load_scene, scene_from_dict
+from landsurge.scenes.schema import SceneError
 from landsurge.runs.simulation import Simulation, sensor_face_points
 from landsurge.workflows.validate import validation_scene
 

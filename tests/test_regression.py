@@ -22,7 +22,7 @@ import pytest
 
 from conftest import STUDIES
 from landsurge.workflows.runner import run_scene
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 
 TRUTH = Path(__file__).resolve().parent / "truth" / "regression.json"
 RTOL = 1e-12

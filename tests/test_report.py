@@ -16,7 +16,7 @@ from landsurge.reports.batch_report import build_batch_report
 from landsurge.reports.case import build_case_report, sound_speed_advice
 from landsurge.reports.pages import fmt
 from landsurge.workflows.runner import run_scene
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 from landsurge.runs.surface import free_surface_lines, height_profile
 
 SCREENING = {

@@ -17,7 +17,7 @@ from landsurge.reports.landslide_plots import run_speed_scale, run_water_speeds,
 from landsurge.reports.case import _Case, _provenance_page, _snapshot_pages, _validity_value, snapshot_page_split
 from landsurge.reports.pages import PAGE, SNAPSHOTS_PER_PAGE, _Graphics
 from landsurge.scenes.schema import Scene
-from landsurge.screening.equations import distinct_digits, validity_text
+from landsurge.screening.text import distinct_digits, validity_text
 from test_report import _texts, valley_report, valley_run  # noqa: F401  (module fixtures: small real runs)
 
 CODE_NAMES = ("inside_validity", "synolakis_H_over_h", "x_over_x_M", "alpha_deg", "3d_F", "_at_impact_zone_m")

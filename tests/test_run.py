@@ -88,7 +88,7 @@ def test_requested_step_above_cfl_is_capped(tmp_path):
 def test_max_density_error_names_its_particle_time_and_place():
     """Oracle: a still tank with one water particle compressed by 4 % (its neighbours at rest, hydrostatic): after
     one step the run's largest density error is that particle's, at its place, at the first step's time."""
-    from landsurge.scenes.schema import load_scene
+    from landsurge.scenes.loading import load_scene
     from landsurge.runs.simulation import Simulation
     from landsurge.sph import layout as L
 

@@ -10,7 +10,7 @@ from PIL import Image
 from conftest import STUDIES
 from landsurge.runs.live import LiveView
 from landsurge.workflows.runner import run_scene
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 
 T_END = 2.0
 FRAMES = 10

@@ -12,7 +12,7 @@ from conftest import STUDIES
 from landsurge.landslide.body import SlideBody
 from landsurge.reports.case import build_case_report
 from landsurge.workflows.runner import far_bank_warning, run_scene, write_screening
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 from landsurge.runs.wave_records import highest_wave, hysteresis_band, zero_upcrossing_waves
 
 BASE = STUDIES / "reservoir_landslide.yaml"
@@ -134,7 +134,7 @@ def test_still_water_runs_up_nowhere():
                               "output.animation_frames=0"])
     data = scene.model_dump(mode="json")
     data["slide"] = None
-    from landsurge.scenes.schema import scene_from_dict
+    from landsurge.scenes.loading import scene_from_dict
 
     still = scene_from_dict(data, "still")
     from landsurge.runs.valley_simulation import ValleySimulation

@@ -6,7 +6,8 @@ import pytest
 import yaml
 
 from conftest import STUDIES
-from landsurge.scenes.schema import SceneError, load_scene
+from landsurge.scenes.loading import load_scene
+from landsurge.scenes.schema import SceneError
 
 
 def write_scene(tmp_path, mutate):
@@ -136,7 +137,7 @@ def test_bad_valley_input_names_field_and_range(overrides, field, allowed):
 def test_scene_needs_one_geometry():
     data = yaml.safe_load((STUDIES / "wedge_slide.yaml").read_text())
     data["tank"] = {"length_m": 2.0, "height_m": 1.0}
-    from landsurge.scenes.schema import scene_from_dict
+    from landsurge.scenes.loading import scene_from_dict
 
     with pytest.raises(SceneError, match="exactly one of tank"):
         scene_from_dict(data, "x.yaml")

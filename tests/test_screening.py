@@ -13,10 +13,10 @@ from click.testing import CliRunner
 from conftest import STUDIES
 from landsurge.cli import screening_command
 from landsurge.landslide.dynamics import energy_line_speed
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
+from landsurge.screening.adapter import screen_scene
 from landsurge.screening.equations import (RANGES_2D, ScreeningInputError, ScreeningInputs, impulse_product,
-                                           koerner_speed, max_wave_2d, runup_synolakis, screen, screen_scene,
-                                           synolakis_limit)
+                                           koerner_speed, max_wave_2d, runup_synolakis, screen, synolakis_limit)
 
 G = 9.81
 # the manual's Example 1: rockfall of 220 000 m3, 12 m thick, 100 m wide, 1700 kg/m3, 58 m/s, 40 deg, h = 80 m
@@ -392,8 +392,9 @@ def test_the_heller_range_study_lies_inside_every_2d_validity_range():
     """studies/granular_slide_heller_range.yaml is the scene where SPH is compared with the screening inside
     the screening's own ranges (issue 22, part 3): F, S, M, P, alpha, D and V all inside Heller et al.'s 2D
     ranges, the gauge G2 at the screening's x_M."""
-    from landsurge.scenes.schema import load_scene
-    from landsurge.screening.equations import INSIDE_VALIDITY_KEYS, screen_scene
+    from landsurge.scenes.loading import load_scene
+    from landsurge.screening.adapter import screen_scene
+    from landsurge.screening.equations import INSIDE_VALIDITY_KEYS
     from landsurge.workflows.validate import study_path
     from landsurge.workflows.wave_validation import HELLER_RANGE
 
@@ -415,8 +416,8 @@ def test_sph_beside_the_screening_reads_the_run_as_heller_measured(tmp_path):
     import numpy as np
     import pandas as pd
 
-    from landsurge.scenes.schema import load_scene
-    from landsurge.screening.equations import screen_scene
+    from landsurge.scenes.loading import load_scene
+    from landsurge.screening.adapter import screen_scene
     from landsurge.workflows.validate import study_path
     from landsurge.workflows.wave_validation import HELLER_RANGE, HELLER_X_MIN, screening_comparison
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from landsurge.workflows.runner import run_scene
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 from landsurge.workflows.validate import study_path
 from landsurge.workflows import wave_validation as wv
 

@@ -14,7 +14,7 @@ import pytest
 from conftest import STUDIES
 from landsurge.output.files import read_timeseries
 from landsurge.workflows.runner import run_scene
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 from landsurge.sph.layout import FLUID
 from landsurge.workflows.validate import (PLATEAU_POINT, PLATEAU_TARGET, martin_moyce_measures, measures_for,
                                           still_tank_measures, validation_scene, zhou_measures)

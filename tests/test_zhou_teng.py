@@ -14,7 +14,8 @@ import pytest
 from landsurge.scenes.slide import make_body, make_path
 from landsurge.landslide.prescribed import PrescribedMotion
 from landsurge.workflows.runner import run_scene
-from landsurge.scenes.schema import SceneError, load_scene
+from landsurge.scenes.loading import load_scene
+from landsurge.scenes.schema import SceneError
 from landsurge.workflows.validate import study_path
 from landsurge.scenes.validation_data import dataset_path
 from landsurge.workflows import wave_validation as wv

@@ -880,7 +880,7 @@ def _validity_name(key):
 def _outside_texts(scr):
     """The inputs that put the screening outside its validity ranges (those that decide it), each with its value
     and the bound it crosses in digits that show the difference: ['F = 0.523 < 0.86', 'α = 20 < 30', ...]."""
-    from landsurge.screening.equations import outside_text
+    from landsurge.screening.text import outside_text
 
     return [outside_text(k, v, name=_VALIDITY_SYMBOLS.get(k, k)) for k, v in (scr.get("validity") or {}).items()
             if isinstance(v, dict) and _counted(v) and not v.get("inside", True)]
@@ -888,7 +888,7 @@ def _outside_texts(scr):
 
 def _validity_value(v):
     """A validity entry's value; outside its range, in the digits that show how it differs from the bound."""
-    from landsurge.screening.equations import distinct_digits
+    from landsurge.screening.text import distinct_digits
 
     value = _get(v, "value")
     lo, hi = (list(v.get("range") or [None, None]) + [None, None])[:2]

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
-from landsurge.scenes.schema import (Scene, SceneError, SlideConfig)
+from landsurge.scenes.schema import Scene, SceneError, SlideConfig
 from landsurge.scenes.slide import slide_shape
 
 

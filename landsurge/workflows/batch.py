@@ -167,7 +167,7 @@ class Case:
 def _screening_function():
     """``landsurge.screening.equations.screen_scene`` when that module exists, else None."""
     try:
-        from landsurge.screening.equations import screen_scene
+        from landsurge.screening.adapter import screen_scene
     except (ImportError, AttributeError):
         return None
     return screen_scene
@@ -199,7 +199,8 @@ def _error_columns(message: str, labels: list[str], paths: list[str]) -> list[st
 def prepare_cases(table: CaseTable, out_dir: Path) -> list[Case]:
     """Build every row's scene (base scene + the row's cells); a row whose scene does not build is kept
     with its error (row number, column, reason) and no scene."""
-    from landsurge.scenes.schema import SceneError, load_scene
+    from landsurge.scenes.loading import load_scene
+    from landsurge.scenes.schema import SceneError
 
     specs = settable_columns()
     base_data: dict[Path, Optional[dict]] = {}

@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 from landsurge.runs.simulation import Simulation
 from landsurge.workflows.validate import study_path
 

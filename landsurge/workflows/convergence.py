@@ -27,7 +27,8 @@ import numpy as np
 import pandas as pd
 
 from landsurge.output.files import atomic_write_text, read_timeseries, to_json_safe
-from landsurge.scenes.schema import Scene, SceneError, load_scene
+from landsurge.scenes.loading import load_scene
+from landsurge.scenes.schema import Scene, SceneError
 
 
 @dataclass(frozen=True)

@@ -100,7 +100,7 @@ def write_screening(scene: Scene, out_dir) -> dict:
     """screening.json: the empirical impulse-wave estimate of the scene (Heller et al. 2009), written before
     the SPH run so that it exists also when the run fails.  A scene the equations cannot describe gets
     {"error": reason} instead of numbers."""
-    from landsurge.screening.equations import screen_scene
+    from landsurge.screening.adapter import screen_scene
 
     try:
         result = screen_scene(scene)

@@ -265,7 +265,7 @@ def coerce_cell(value, spec: ColumnSpec):
     text fields, YAML text parsed for the other fields (``null`` gives None, which clears an optional
     field); raises ValueError for an :class:`UnreadCell`, unreadable YAML, a key given twice in a YAML
     mapping, and text that YAML reads as nothing without being a null (a comment)."""
-    from landsurge.scenes.schema import DuplicateKeyError, load_yaml_text
+    from landsurge.scenes.loading import DuplicateKeyError, load_yaml_text
 
     if isinstance(value, UnreadCell):
         raise ValueError(value.reason)
@@ -792,7 +792,7 @@ def write_case_table(path, scene_file, columns: list[str], cases: list[dict], *,
 
     ``cases`` are mappings of column -> value (missing: blank).  A ``.csv`` path writes only the cases,
     with the base scene in every row."""
-    from landsurge.scenes.schema import load_scene
+    from landsurge.scenes.loading import load_scene
 
     path = Path(path)
     scene_file = Path(scene_file)
@@ -827,7 +827,7 @@ def write_case_table(path, scene_file, columns: list[str], cases: list[dict], *,
 
 def write_template(scene_file, table_file) -> Path:
     """A ready table for ``scene_file``: one example row with the scene's values in the useful columns."""
-    from landsurge.scenes.schema import load_scene
+    from landsurge.scenes.loading import load_scene
 
     scene = load_scene(scene_file)
     columns = template_columns(scene)

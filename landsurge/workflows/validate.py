@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from landsurge.output.files import atomic_write_text, read_timeseries
-from landsurge.scenes.schema import load_scene
+from landsurge.scenes.loading import load_scene
 from landsurge.scenes.validation_data import experiment_series
 
 STUDIES_DIR = Path(__file__).resolve().parents[2] / "studies"
@@ -55,7 +55,7 @@ def validation_scene(study: str, overrides=(), path=None):
     path = Path(path) if path is not None else study_path(study)
     if study != "dam_break_zhou":
         return load_scene(path, list(overrides))
-    from landsurge.scenes.schema import load_yaml_text, scene_from_dict
+    from landsurge.scenes.loading import load_yaml_text, scene_from_dict
 
     data = load_yaml_text(path.read_text())
     data["probes"] = list(data.get("probes") or []) + [dict(ADAMI_P1_PROBE)]

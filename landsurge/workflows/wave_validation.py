@@ -179,7 +179,7 @@ def zhou_teng_measures(frame: pd.DataFrame, study=ZHOU_TENG, tol: Tolerances = Z
 def zhou_teng_variant(depth_m: float | None = None, stop_duration_s: float | None = None, overrides=(), path=None):
     """The Zhou & Teng scene with another still-water depth beyond the incline (the incline and everything on it
     unchanged: the flat bed moves down) or another stopping time: the two choices the paper leaves open."""
-    from landsurge.scenes.schema import scene_file_data, scene_from_dict
+    from landsurge.scenes.loading import scene_file_data, scene_from_dict
     from landsurge.workflows.validate import study_path
 
     path = Path(path) if path is not None else study_path(ZHOU_TENG)
@@ -291,7 +291,7 @@ def synolakis_scene(h_over_d: float, overrides=(), path=None):
     """The shipped Synolakis scene with a wave of height H/d: the crest L before the toe, as the benchmark places
     it, and the flat bed lengthened where the wave's extent would reach the left wall."""
     from landsurge.scenes.initial_wave import half_extent_m
-    from landsurge.scenes.schema import load_scene, scene_file_data, scene_from_dict
+    from landsurge.scenes.loading import load_scene, scene_file_data, scene_from_dict
     from landsurge.workflows.validate import study_path
 
     path = Path(path) if path is not None else study_path(SYNOLAKIS)
@@ -476,7 +476,8 @@ def screening_comparison(run_dir) -> pd.DataFrame:
     reached (so that a difference of the slide's speed is told apart from one of the wave)."""
     import dataclasses
 
-    from landsurge.screening.equations import scene_inputs, screen
+    from landsurge.screening.adapter import scene_inputs
+    from landsurge.screening.equations import screen
 
     run_dir = Path(run_dir)
     summary = json.loads((run_dir / "summary.json").read_text())
