@@ -217,12 +217,20 @@ def test_plot_probe_with_experiment(tmp_path):
 
 
 def test_plot_probe_normalised_axes(tmp_path):
+    """Both the simulated line and the experiment's points are drawn in the dimensionless units, under the
+    dimensionless labels; the PNG is written where asked (its folder made)."""
     t = np.linspace(0.0, 1.5, 100)
-    out = plots.plot_probe(
-        t, 5000.0 * t, name="P1", unit="Pa", out_png=tmp_path / "sub" / "p1_nd.png",
-        normalise={"time_factor": 4.04, "value_factor": 1 / 5886.0,
-                   "x_label": r"$t\sqrt{g/H}$", "y_label": r"$p/(\rho g H)$"},
-    )
+    norm = {"time_factor": 4.04, "value_factor": 1 / 5886.0, "x_label": r"$t\sqrt{g/H}$", "y_label": r"$p/(\rho g H)$"}
+    exp = (t[::10], 4000.0 * t[::10])
+    fig = plots.probe_figure(t, 5000.0 * t, name="P1", unit="Pa", normalise=norm, experiment=exp)
+    ax = fig.axes[0]
+    line, points = ax.lines[0], ax.lines[1]
+    assert np.allclose(line.get_xdata(), 4.04 * t) and np.allclose(line.get_ydata(), 5000.0 * t / 5886.0)
+    assert np.allclose(points.get_xdata(), 4.04 * exp[0]) and np.allclose(points.get_ydata(), exp[1] / 5886.0)
+    assert ax.get_xlabel() == norm["x_label"] and ax.get_ylabel() == norm["y_label"]
+    assert ax.get_xlim()[1] >= 4.04 * 1.5 - 1e-9
+    out = plots.plot_probe(t, 5000.0 * t, name="P1", unit="Pa", out_png=tmp_path / "sub" / "p1_nd.png",
+                           normalise=norm)
     _assert_png_drawn(out, plots.SIMULATION_COLOR)
 
 

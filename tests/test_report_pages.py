@@ -14,7 +14,9 @@ from matplotlib.figure import Figure
 from conftest import STUDIES
 from landsurge.cli import main, screening_command
 from landsurge.reports.landslide_plots import run_speed_scale, run_water_speeds, snapshot_figure, water_speed_scale
-from landsurge.reports.case import _Case, _provenance_page, _snapshot_pages, _validity_value, snapshot_page_split
+from landsurge.reports.case import _Case, _snapshot_pages, snapshot_page_split
+from landsurge.reports.provenance import _provenance_page
+from landsurge.reports.screening_pages import _validity_value
 from landsurge.reports.pages import PAGE, SNAPSHOTS_PER_PAGE, _Graphics
 from landsurge.scenes.schema import Scene
 from landsurge.screening.text import distinct_digits, validity_text

@@ -77,7 +77,13 @@ def test_summary_provenance(coarse_run):
     out, result, _ = coarse_run
     s = json.loads((out / "summary.json").read_text())
     assert s["finished_at"][:4].isdigit() and "T" in s["finished_at"]
-    assert s["git_revision"] is None or len(s["git_revision"].split("+")[0]) == 40
+    # the revision is the checkout's own (tests run from a checkout); None only where git cannot read it
+    import subprocess
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=STUDIES.parent, capture_output=True, text=True)
+    if head.returncode != 0:
+        assert s["git_revision"] is None
+    else:
+        assert s["git_revision"].split("+")[0] == head.stdout.strip()
 
 
 def test_live_view_writes_its_png_and_its_cost(coarse_run):

@@ -29,13 +29,17 @@ _NORMALISE_KEYS = {"time_factor", "value_factor", "x_label", "y_label"}
 _UNIT_SUFFIXES = {"s", "m", "m2", "m3", "Pa", "kPa", "MPa", "N", "J", "W", "kg", "K", "Hz"}
 
 
-def plot_probe(
+def plot_probe(time_s: np.ndarray, values: np.ndarray, *, out_png: str | os.PathLike, **figure_options) -> Path:
+    """:func:`probe_figure` written to ``out_png`` (its folder made); returns the PNG path."""
+    return _save_png(probe_figure(time_s, values, **figure_options), out_png)
+
+
+def probe_figure(
     time_s: np.ndarray,
     values: np.ndarray,
     *,
     name: str,
     unit: str,
-    out_png: str | os.PathLike,
     experiment: tuple[np.ndarray, np.ndarray] | None = None,
     experiment_label: str = "experiment",
     title: str | None = None,
@@ -43,7 +47,7 @@ def plot_probe(
     normalise: Mapping | None = None,
     extra_experiments: Sequence[tuple[np.ndarray, np.ndarray, str]] = (),
 ) -> Path:
-    """Plot one probe signal (line) and optionally the experiment (markers) to a PNG.
+    """One probe signal (line) and optionally the experiment (markers), as a figure.
 
     ``extra_experiments`` adds further data sets ``(t, v, label)`` with their own marker shapes.
 
@@ -51,7 +55,6 @@ def plot_probe(
     ``normalise`` draws dimensionless axes: a dict with ``time_factor`` and
     ``value_factor`` (both curves are multiplied by them) and the axis labels
     ``x_label`` and ``y_label``; missing keys default to 1 and to the plain labels.
-    Returns the PNG path.
     """
     scale = _normalisation(normalise, x_label=x_label, y_label=f"{name} [{unit}]")
     fig = Figure(figsize=PROBE_FIGSIZE_IN, layout="constrained")
@@ -80,7 +83,7 @@ def plot_probe(
                 linestyle="none", marker=marker, markersize=4, markerfacecolor="none", color=EXTRA_COLOR, label=label)
     _decorate(ax, x_label=scale["x_label"], y_label=scale["y_label"], title=title or name)
     ax.legend(loc="best")
-    return _save_png(fig, out_png)
+    return fig
 
 
 def plot_timeseries_grid(
