@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from landsurge.runs.surface import free_surface_lines, height_profile, line_length
+from landsurge.runs.surface import free_surface_lines, height_profile, line_length, synthetic_water_body
 from landsurge.workflows.bench import bench_render
 
 DX = 0.5
@@ -119,5 +119,18 @@ def test_bench_render_reports_its_parts():
     """The benchmark behind `landsurge bench --render` (its timings are reported, not asserted: speed is
     measured by benchmarks): it builds the requested water body and finds its surface."""
     result = bench_render(n=20_000, repeats=1)
-    assert result["n_particles"] > 15_000 and result["n_lines"] >= 1
-    assert result["total_s"] == pytest.approx(result["extract_s"] + result["render_s"])
+    data = synthetic_water_body(20_000)
+    fluid = data["kind"] == 0
+    assert result["n_particles"] == int(fluid.sum()) and result["n_wall_particles"] == int((~fluid).sum())
+    sp = data["spacing_m"]
+    lines = free_surface_lines(data["x"][fluid], data["z"][fluid], sp, solid=(data["x"][~fluid], data["z"][~fluid]))
+    assert result["n_lines"] == len(lines) >= 2  # the water's surface and the splash droplet's outline
+    assert result["extract_s"] > 0.0 and result["render_s"] > 0.0
+    # the surface it times is the body's own: the top of the synthetic water, within a spacing, where the surface
+    # is gentle (before the steep bump at 0.7 of the width and the splash at 0.85)
+    width = 2.0 * np.sqrt(20_000) * sp
+    depth = 0.5 * np.sqrt(20_000) * sp
+    xs = np.linspace(0.05, 0.6, 40) * width
+    top = depth * (1.0 + 0.12 * np.sin(2 * np.pi * xs / (0.5 * width)) + 0.25 * np.exp(-((xs - 0.7 * width)
+                                                                                          / (0.04 * width)) ** 2))
+    assert np.abs(height_profile(lines, xs) - top).max() <= sp
