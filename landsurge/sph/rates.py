@@ -17,9 +17,6 @@ import numpy as np
 from numba import njit, prange
 
 from landsurge.sph.kernels import KERNEL_WENDLAND_C2, kernel_shape, kernel_shape_derivative_over_q
-from landsurge.sph.terms import (artificial_viscosity, concentration_gradient, continuity, density_diffusion,
-                                 diffusion_psi, laminar_viscosity, position_divergence, pressure_factor,
-                                 renormalisation_sums, viscous_mu, xsph)
 from landsurge.sph.layout import (DIFF_ANTUONO, DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_DRY, F_GRAD_RHO_X,
                                   F_GRAD_RHO_Y, F_MASS, F_P, F_P_OVER_RHO2, F_RHO, F_VOLUME, F_VX, F_VY, F_X, F_Y,
                                   FLUID, O_CELL_REACH, O_DIFFUSION, O_DIFFUSION_WALLS, O_KERNEL, O_NCX, O_NCY,
@@ -168,42 +165,41 @@ def wendland_fluid_pairs(i, n_pairs, nbr, pk, xi, yi, vxi, vyi, rhoi, pri, gxi, 
         dvx = vxi - pk[j, 2]
         dvy = vyi - pk[j, 3]
         vdotr = dvx * dx + dvy * dy
-        drho += continuity(mj, vdotr, grad)
+        drho += mj * vdotr * grad
         inv_r2 = 1.0 / (r2 + eta2)
-        mu_term = viscous_mu(h, vdotr, inv_r2)
+        mu_term = h * vdotr * inv_r2
         inv_rho_sum = 1.0 / (rhoi + rhoj)
         pij = pri + pk[j, 6]
-        pij -= artificial_viscosity(art_coef, mu_term, inv_rho_sum, vdotr)
-        fp = pressure_factor(mj, pij, grad)
-        ax -= fp * dx
-        ay -= fp * dy
+        pij -= art_coef * mu_term * inv_rho_sum if vdotr < 0.0 else 0.0
+        ax -= mj * pij * grad * dx
+        ay -= mj * pij * grad * dy
         abs_mu = min(abs(mu_term), mu_cap) if inside else 0.0
         vdt_q = max(vdt_q, np.int64(abs_mu * mu_scale))
         vol_j = pk[j, 7]
-        div_r += position_divergence(vol_j, grad, r2)
+        div_r -= vol_j * grad * r2
         n_neigh += 1 if inside else 0
         drho_ij = rhoi - rhoj
-        psi = diffusion_psi(rhoi, rhoj, anto_half, (gxi + pk[j, 8]) * dx + (gyi + pk[j, 9]) * dy,
-                            hydro_coeff if full else 0.0, gx * dx + gy * dy)
-        d00, d01, d11, dbx, dby = renormalisation_sums(grad * vol_j * anto_flag, dx, dy, drho_ij)
-        m00 -= d00
-        m01 -= d01
-        m11 -= d11
-        bx -= dbx
-        by -= dby
+        psi = drho_ij - anto_half * ((gxi + pk[j, 8]) * dx + (gyi + pk[j, 9]) * dy)
+        fv = grad * vol_j * anto_flag
+        m00 -= fv * dx * dx
+        m01 -= fv * dx * dy
+        m11 -= fv * dy * dy
+        bx -= drho_ij * fv * dx
+        by -= drho_ij * fv * dy
         if full:
-            lam = laminar_viscosity(lam_coef, mj, grad, r2, inv_r2, inv_rho_sum)
+            psi -= hydro_coeff * (gx * dx + gy * dy)
+            lam = lam_coef * mj * grad * r2 * inv_r2 * inv_rho_sum
             ax += lam * dvx
             ay += lam * dvy
             w_xsph = a_w3 * a_w * (2.0 * q + 1.0) if inside else 0.0
-            coef = xsph(xsph_coef, mj, inv_rho_sum, w_xsph)
+            coef = xsph_coef * mj * inv_rho_sum * w_xsph
             xsph_x -= coef * dvx
             xsph_y -= coef * dvy
         if full or shifting:
-            fc = shift_flag * concentration_gradient(vol_j, grad)
+            fc = shift_flag * vol_j * grad
             cx += fc * dx
             cy += fc * dy
-        drho += density_diffusion(diff_coef, psi, grad, r2, inv_r2, vol_j)
+        drho += diff_coef * psi * grad * r2 * inv_r2 * vol_j
     return drho, ax, ay, xsph_x, xsph_y, div_r, vdt_q, n_neigh, m00, m01, m11, bx, by, cx, cy
 
 
@@ -244,7 +240,6 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
                        centre from crossing the wall face (0.5 dx beyond the first wall row) in impacts and
                        squeezed gaps, where the extrapolated wall pressure alone lets it through
       XSPH             eps sum_j m_j/rho_ij (v_j - v_i) W_ij                     (Monaghan 1989, eq. 2.6)
-    Each pair term is one inlined function of :mod:`landsurge.sph.terms`, which both pair loops call.
     Viscous terms act between fluid and walls only with the no-slip option (free slip otherwise), scaled by
     the wall viscosity factor (DualSPHysics' ViscoBoundFactor).
     Wall particle i: the same momentum sum over fluid neighbours only (the fluid force on the wall per
@@ -424,18 +419,17 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
                 dvx = vxi - pvx[j]
                 dvy = vyi - pvy[j]
                 vdotr = dvx * dx + dvy * dy
-                drho += continuity(mj, vdotr, grad)
+                drho += mj * vdotr * grad
                 pij = pri + p_rho2[j]
                 inv_r2 = 1.0 / (r2 + eta2)
-                mu_term = viscous_mu(h, vdotr, inv_r2)
+                mu_term = h * vdotr * inv_r2
                 visc_scale = 1.0 if kj == FLUID and ki == FLUID else wall_visc
-                inv_rho_sum = 1.0 / (rhoi + rhoj)
-                pij -= artificial_viscosity(visc_scale * art_coef, mu_term, inv_rho_sum, vdotr)
-                fp = pressure_factor(mj, pij, grad)
-                ax -= fp * dx
-                ay -= fp * dy
+                if use_artificial and vdotr < 0.0:
+                    pij -= visc_scale * alpha * c0 * mu_term * 2.0 / (rhoi + rhoj)
+                ax -= mj * pij * grad * dx
+                ay -= mj * pij * grad * dy
                 if use_laminar:
-                    lam = laminar_viscosity(visc_scale * lam_coef, mj, grad, r2, inv_r2, inv_rho_sum)
+                    lam = visc_scale * mj * 4.0 * nu * grad * r2 * inv_r2 / (rhoi + rhoj)
                     ax += lam * dvx
                     ay += lam * dvy
                 if ki == FLUID:
@@ -443,32 +437,33 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
                     if abs_mu > visc_dt:
                         visc_dt = abs_mu
                     vol_j = pvol[j]
-                    div_r += position_divergence(vol_j, grad, r2)
+                    div_r -= vol_j * grad * r2
                     n_neigh += 1
                     if use_shifting:
-                        fc = concentration_gradient(vol_j, grad)
-                        cx += fc * dx
-                        cy += fc * dy
+                        cx += vol_j * grad * dx
+                        cy += vol_j * grad * dy
                     if kj == FLUID:
                         if diffusion != DIFF_NONE:
-                            psi = diffusion_psi(rhoi, rhoj, 0.5 if renormalised_diffusion else 0.0,
-                                                (gxi + pgx[j]) * dx + (gyi + pgy[j]) * dy,
-                                                rho_h_coeff if hydrostatic_diffusion else 0.0, gx * dx + gy * dy)
-                            if renormalised_diffusion:
-                                d00, d01, d11, dbx, dby = renormalisation_sums(grad * vol_j, dx, dy, rhoi - rhoj)
-                                m00 -= d00
-                                m01 -= d01
-                                m11 -= d11
-                                bx -= dbx
-                                by -= dby
-                            drho += density_diffusion(diff_coef, psi, grad, r2, inv_r2, vol_j)
+                            psi = rhoi - rhoj
+                            if hydrostatic_diffusion:
+                                psi -= rho_h_coeff * (gx * dx + gy * dy)
+                            elif renormalised_diffusion:
+                                psi -= 0.5 * ((gxi + pgx[j]) * dx + (gyi + pgy[j]) * dy)
+                                fv = grad * vol_j
+                                m00 -= fv * dx * dx
+                                m01 -= fv * dx * dy
+                                m11 -= fv * dy * dy
+                                bx -= (rhoi - rhoj) * fv * dx
+                                by -= (rhoi - rhoj) * fv * dy
+                            drho += delta_hc0 * 2.0 * psi * grad * r2 * inv_r2 * vol_j
                         if use_xsph:
-                            coef = xsph(xsph_coef, mj, inv_rho_sum, kernel_shape(q, kernel_id))
+                            w = w_norm * kernel_shape(q, kernel_id)
+                            coef = mj * 2.0 / (rhoi + rhoj) * w
                             xsph_x -= coef * dvx
                             xsph_y -= coef * dvy
                     elif wall_diffusion:
-                        psi = diffusion_psi(rhoi, rhoj, 0.0, 0.0, rho_h_coeff, gx * dx + gy * dy)
-                        drho += density_diffusion(diff_coef, psi, grad, r2, inv_r2, vol_j)
+                        psi = rhoi - rhoj - rho_h_coeff * (gx * dx + gy * dy)
+                        drho += delta_hc0 * 2.0 * psi * grad * r2 * inv_r2 * vol_j
         if ki == FLUID:
             ax += gx
             ay += gy
