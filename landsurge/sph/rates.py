@@ -17,6 +17,9 @@ import numpy as np
 from numba import njit, prange
 
 from landsurge.sph.kernels import KERNEL_WENDLAND_C2, kernel_shape, kernel_shape_derivative_over_q
+from landsurge.sph.terms import (artificial_viscosity, concentration_gradient, continuity, density_diffusion,
+                                 diffusion_psi, extrapolated_wall_pressure, laminar_viscosity, position_divergence,
+                                 pressure_factor, renormalisation_sums, repulsion, viscous_mu, xsph)
 from landsurge.sph.layout import (DIFF_ANTUONO, DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_DRY, F_GRAD_RHO_X,
                                   F_GRAD_RHO_Y, F_MASS, F_P, F_P_OVER_RHO2, F_RHO, F_VOLUME, F_VX, F_VY, F_X, F_Y,
                                   FLUID, O_CELL_REACH, O_DIFFUSION, O_DIFFUSION_WALLS, O_KERNEL, O_NCX, O_NCY,
@@ -114,22 +117,11 @@ def adami_wall_pressure(fields, kind, n_active, nbr, nbr_fluid, params, options)
         if sum_w > 1e-12:
             gx = params[P_GX] - fields[F_AXW, i]
             gy = params[P_GY] - fields[F_AYW, i]
-            p_wall = (sum_p + gx * sum_rx + gy * sum_ry) / sum_w
+            p_wall = extrapolated_wall_pressure(sum_p, sum_rx, sum_ry, sum_w, gx, gy)
         if clamp and p_wall < 0.0:
             p_wall = 0.0
         fields[F_P, i] = p_wall
         fields[F_RHO, i] = tait_density(p_wall, params[P_RHO0], params[P_B], params[P_GAMMA])
-
-
-@njit(cache=True, inline="always", fastmath=True)
-def repulsion(r0, r, r2, strength, p1, p2, on_wall, m_other, m_self):
-    """Lennard-Jones factor f of the pair acceleration f r_ij within r0 (Monaghan 1994, eq. 4.6):
-    D ((r0/r)^p1 - (r0/r)^p2) / r^2; a wall particle takes the reaction, scaled by m_fluid / m_wall."""
-    s = r0 / r
-    f = strength * (s ** p1 - s ** p2) / r2
-    if on_wall:
-        f *= m_other / m_self
-    return f
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
@@ -165,41 +157,42 @@ def wendland_fluid_pairs(i, n_pairs, nbr, pk, xi, yi, vxi, vyi, rhoi, pri, gxi, 
         dvx = vxi - pk[j, 2]
         dvy = vyi - pk[j, 3]
         vdotr = dvx * dx + dvy * dy
-        drho += mj * vdotr * grad
+        drho += continuity(mj, vdotr, grad)
         inv_r2 = 1.0 / (r2 + eta2)
-        mu_term = h * vdotr * inv_r2
+        mu_term = viscous_mu(h, vdotr, inv_r2)
         inv_rho_sum = 1.0 / (rhoi + rhoj)
         pij = pri + pk[j, 6]
-        pij -= art_coef * mu_term * inv_rho_sum if vdotr < 0.0 else 0.0
-        ax -= mj * pij * grad * dx
-        ay -= mj * pij * grad * dy
+        pij -= artificial_viscosity(art_coef, mu_term, inv_rho_sum, vdotr)
+        fp = pressure_factor(mj, pij, grad)
+        ax -= fp * dx
+        ay -= fp * dy
         abs_mu = min(abs(mu_term), mu_cap) if inside else 0.0
         vdt_q = max(vdt_q, np.int64(abs_mu * mu_scale))
         vol_j = pk[j, 7]
-        div_r -= vol_j * grad * r2
+        div_r += position_divergence(vol_j, grad, r2)
         n_neigh += 1 if inside else 0
         drho_ij = rhoi - rhoj
-        psi = drho_ij - anto_half * ((gxi + pk[j, 8]) * dx + (gyi + pk[j, 9]) * dy)
-        fv = grad * vol_j * anto_flag
-        m00 -= fv * dx * dx
-        m01 -= fv * dx * dy
-        m11 -= fv * dy * dy
-        bx -= drho_ij * fv * dx
-        by -= drho_ij * fv * dy
+        psi = diffusion_psi(rhoi, rhoj, anto_half, (gxi + pk[j, 8]) * dx + (gyi + pk[j, 9]) * dy,
+                            hydro_coeff if full else 0.0, gx * dx + gy * dy)
+        d00, d01, d11, dbx, dby = renormalisation_sums(grad * vol_j * anto_flag, dx, dy, drho_ij)
+        m00 -= d00
+        m01 -= d01
+        m11 -= d11
+        bx -= dbx
+        by -= dby
         if full:
-            psi -= hydro_coeff * (gx * dx + gy * dy)
-            lam = lam_coef * mj * grad * r2 * inv_r2 * inv_rho_sum
+            lam = laminar_viscosity(lam_coef, mj, grad, r2, inv_r2, inv_rho_sum)
             ax += lam * dvx
             ay += lam * dvy
             w_xsph = a_w3 * a_w * (2.0 * q + 1.0) if inside else 0.0
-            coef = xsph_coef * mj * inv_rho_sum * w_xsph
+            coef = xsph(xsph_coef, mj, inv_rho_sum, w_xsph)
             xsph_x -= coef * dvx
             xsph_y -= coef * dvy
         if full or shifting:
-            fc = shift_flag * vol_j * grad
+            fc = shift_flag * concentration_gradient(vol_j, grad)
             cx += fc * dx
             cy += fc * dy
-        drho += diff_coef * psi * grad * r2 * inv_r2 * vol_j
+        drho += density_diffusion(diff_coef, psi, grad, r2, inv_r2, vol_j)
     return drho, ax, ay, xsph_x, xsph_y, div_r, vdt_q, n_neigh, m00, m01, m11, bx, by, cx, cy
 
 
@@ -240,6 +233,7 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
                        centre from crossing the wall face (0.5 dx beyond the first wall row) in impacts and
                        squeezed gaps, where the extrapolated wall pressure alone lets it through
       XSPH             eps sum_j m_j/rho_ij (v_j - v_i) W_ij                     (Monaghan 1989, eq. 2.6)
+    Each pair term is one inlined function of :mod:`landsurge.sph.terms`, which both pair loops call.
     Viscous terms act between fluid and walls only with the no-slip option (free slip otherwise), scaled by
     the wall viscosity factor (DualSPHysics' ViscoBoundFactor).
     Wall particle i: the same momentum sum over fluid neighbours only (the fluid force on the wall per
