@@ -196,6 +196,137 @@ def wendland_fluid_pairs(i, n_pairs, nbr, pk, xi, yi, vxi, vyi, rhoi, pri, gxi, 
     return drho, ax, ay, xsph_x, xsph_y, div_r, vdt_q, n_neigh, m00, m01, m11, bx, by, cx, cy
 
 
+@njit(cache=True, error_model="numpy")
+def general_pairs(i, g_hi, g2, fields, kind, nbr, params, options):
+    """The pair sums of particle i that the SIMD loop does not take: nbr[i, :g_hi] (its fluid neighbours, with a
+    kernel other than Wendland C2 or for a wall particle) and nbr[i, g2:] (its wall neighbours), each term from
+    :mod:`landsurge.sph.terms` as :func:`compute_rates`' docstring lists them, plus the Lennard-Jones and contact
+    repulsion (Monaghan 1994, eq. 4.6) and the wall viscosity factor.  Compiled without fastmath: this loop
+    branches on the pair's kinds and does not vectorize, and strict IEEE arithmetic makes its sums the same
+    wherever numba compiles it (under fastmath LLVM may reassociate them differently in different compile
+    contexts).  Returns (drho, ax, ay, xsph_x, xsph_y, div_r, max |mu|, neighbours, the four renormalisation
+    and two concentration-gradient sums) as in :func:`wendland_fluid_pairs`; gravity is added by the caller."""
+    h = params[P_H]
+    inv_h = 1.0 / h
+    support2 = 4.0 * h * h
+    w_norm = params[P_KERNEL_NORM]
+    grad_norm = w_norm * inv_h * inv_h
+    c0 = params[P_C0]
+    eta2 = params[P_ETA2]
+    rho_h_coeff = params[P_RHO0] / (c0 * c0)
+    gx = params[P_GX]
+    gy = params[P_GY]
+    lj_d = params[P_LJ_D]
+    lj_r0 = params[P_LJ_R0]
+    lj_p1 = params[P_LJ_P1]
+    lj_p2 = params[P_LJ_P2]
+    kernel_id = options[O_KERNEL]
+    visc = options[O_VISCOSITY]
+    use_artificial = visc == VISC_ARTIFICIAL or visc == VISC_LAMINAR_ARTIFICIAL
+    use_laminar = visc == VISC_LAMINAR or visc == VISC_LAMINAR_ARTIFICIAL
+    lennard_jones = options[O_WALL] == WALL_LENNARD_JONES
+    contact = options[O_WALL_CONTACT] != 0 and not lennard_jones
+    contact_r0 = params[P_CONTACT_R0]
+    diffusion = options[O_DIFFUSION]
+    hydrostatic_diffusion = diffusion == DIFF_FOURTAKAS
+    renormalised_diffusion = diffusion == DIFF_ANTUONO
+    wall_diffusion = diffusion != DIFF_NONE and options[O_DIFFUSION_WALLS] != 0
+    use_xsph = options[O_XSPH] != 0
+    use_shifting = params[P_SHIFT_A] > 0.0
+    wall_visc = params[P_WALL_VISC_FACTOR] if options[O_WALL_NO_SLIP] != 0 else 0.0
+    art_coef = 2.0 * params[P_ALPHA] * c0
+    lam_coef = 4.0 * params[P_NU]
+    diff_coef = 2.0 * params[P_DELTA] * h * c0
+    xsph_coef = 2.0 * w_norm
+    width = nbr.shape[1]
+    ki = kind[i]
+    xi = fields[F_X, i]
+    yi = fields[F_Y, i]
+    vxi = fields[F_VX, i]
+    vyi = fields[F_VY, i]
+    rhoi = fields[F_RHO, i]
+    mi = fields[F_MASS, i]
+    pri = fields[F_P_OVER_RHO2, i]
+    gxi = fields[F_GRAD_RHO_X, i]
+    gyi = fields[F_GRAD_RHO_Y, i]
+    drho = ax = ay = xsph_x = xsph_y = div_r = visc_dt = m00 = m01 = m11 = bx = by = cx = cy = 0.0
+    n_neigh = 0
+    for part in range(2):
+        k_lo = 0 if part == 0 else g2
+        k_hi = g_hi if part == 0 else width
+        for k in range(k_lo, k_hi):
+            j = nbr[i, k]
+            dx = xi - fields[F_X, j]
+            dy = yi - fields[F_Y, j]
+            r2 = dx * dx + dy * dy
+            if r2 >= support2 or r2 < 1e-24:
+                continue
+            kj = kind[j]
+            r = math.sqrt(r2)
+            mj = fields[F_MASS, j]
+            if lennard_jones and (ki == WALL or kj == WALL):
+                if r < lj_r0:
+                    f = repulsion(lj_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, mj, mi)
+                    ax += f * dx
+                    ay += f * dy
+                continue
+            if contact and (ki == WALL or kj == WALL) and r < contact_r0:
+                f = repulsion(contact_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, mj, mi)
+                ax += f * dx
+                ay += f * dy
+            q = r * inv_h
+            grad = grad_norm * kernel_shape_derivative_over_q(q, kernel_id)
+            rhoj = fields[F_RHO, j]
+            dvx = vxi - fields[F_VX, j]
+            dvy = vyi - fields[F_VY, j]
+            vdotr = dvx * dx + dvy * dy
+            drho += continuity(mj, vdotr, grad)
+            pij = pri + fields[F_P_OVER_RHO2, j]
+            inv_r2 = 1.0 / (r2 + eta2)
+            mu_term = viscous_mu(h, vdotr, inv_r2)
+            visc_scale = 1.0 if kj == FLUID and ki == FLUID else wall_visc
+            inv_rho_sum = 1.0 / (rhoi + rhoj)
+            if use_artificial:
+                pij -= artificial_viscosity(visc_scale * art_coef, mu_term, inv_rho_sum, vdotr)
+            fp = pressure_factor(mj, pij, grad)
+            ax -= fp * dx
+            ay -= fp * dy
+            if use_laminar:
+                lam = laminar_viscosity(visc_scale * lam_coef, mj, grad, r2, inv_r2, inv_rho_sum)
+                ax += lam * dvx
+                ay += lam * dvy
+            if ki != FLUID:
+                continue
+            visc_dt = max(visc_dt, abs(mu_term))
+            vol_j = fields[F_VOLUME, j]
+            div_r += position_divergence(vol_j, grad, r2)
+            n_neigh += 1
+            if use_shifting:
+                fc = concentration_gradient(vol_j, grad)
+                cx += fc * dx
+                cy += fc * dy
+            if kj == FLUID:
+                if diffusion != DIFF_NONE:
+                    psi = diffusion_psi(rhoi, rhoj, 0.5 if renormalised_diffusion else 0.0,
+                                        (gxi + fields[F_GRAD_RHO_X, j]) * dx + (gyi + fields[F_GRAD_RHO_Y, j]) * dy,
+                                        rho_h_coeff if hydrostatic_diffusion else 0.0, gx * dx + gy * dy)
+                    if renormalised_diffusion:
+                        d00, d01, d11, dbx, dby = renormalisation_sums(grad * vol_j, dx, dy, rhoi - rhoj)
+                        m00 -= d00
+                        m01 -= d01
+                        m11 -= d11
+                        bx -= dbx
+                        by -= dby
+                    drho += density_diffusion(diff_coef, psi, grad, r2, inv_r2, vol_j)
+                if use_xsph:
+                    coef = xsph(xsph_coef, mj, inv_rho_sum, kernel_shape(q, kernel_id))
+                    xsph_x -= coef * dvx
+                    xsph_y -= coef * dvy
+            elif wall_diffusion:
+                psi = diffusion_psi(rhoi, rhoj, 0.0, 0.0, rho_h_coeff, gx * dx + gy * dy)
+                drho += density_diffusion(diff_coef, psi, grad, r2, inv_r2, vol_j)
+    return drho, ax, ay, xsph_x, xsph_y, div_r, visc_dt, n_neigh, m00, m01, m11, bx, by, cx, cy
+
 @njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
 def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates, pk):
     """Density and velocity rates of all particles (Gomez-Gesteira et al. 2010, J. Hydraul. Res. 48 sup1, eqs. 1-2).
@@ -233,7 +364,6 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
                        centre from crossing the wall face (0.5 dx beyond the first wall row) in impacts and
                        squeezed gaps, where the extrapolated wall pressure alone lets it through
       XSPH             eps sum_j m_j/rho_ij (v_j - v_i) W_ij                     (Monaghan 1989, eq. 2.6)
-    Each pair term is one inlined function of :mod:`landsurge.sph.terms`, which both pair loops call.
     Viscous terms act between fluid and walls only with the no-slip option (free slip otherwise), scaled by
     the wall viscosity factor (DualSPHysics' ViscoBoundFactor).
     Wall particle i: the same momentum sum over fluid neighbours only (the fluid force on the wall per
@@ -248,8 +378,9 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
     up: a maximum over floats keeps LLVM from vectorizing); its neighbours' values come from a packed copy ``pk``
     (one row per particle, filled here).  Without laminar viscosity, XSPH and the Fourtakas term (the default)
     the loop is compiled without them.  The same pairs with other kernels, the fluid-wall pairs (Lennard-Jones,
-    contact, wall viscosity) and the sums of wall particles run in the general loop (a loop like this one for
-    the fluid-wall pairs was measured no faster: they are 1-2 % of a fluid particle's list entries).
+    contact, wall viscosity) and the sums of wall particles run in the general loop, :func:`general_pairs`,
+    compiled without fastmath (fluid-wall pairs are 1-2 % of a fluid particle's list entries).  Each pair term
+    is one inlined function of :mod:`landsurge.sph.terms`, which both loops call.
     """
     h = params[P_H]
     inv_h = 1.0 / h
@@ -264,26 +395,17 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
     rho_h_coeff = params[P_RHO0] / (c0 * c0)
     gx = params[P_GX]
     gy = params[P_GY]
-    lj_d = params[P_LJ_D]
-    lj_r0 = params[P_LJ_R0]
-    lj_p1 = params[P_LJ_P1]
-    lj_p2 = params[P_LJ_P2]
     kernel_id = options[O_KERNEL]
     visc = options[O_VISCOSITY]
     use_artificial = visc == VISC_ARTIFICIAL or visc == VISC_LAMINAR_ARTIFICIAL
     use_laminar = visc == VISC_LAMINAR or visc == VISC_LAMINAR_ARTIFICIAL
     wall_model = options[O_WALL]
-    lennard_jones = wall_model == WALL_LENNARD_JONES
-    contact = options[O_WALL_CONTACT] != 0 and not lennard_jones
-    contact_r0 = params[P_CONTACT_R0]
     diffusion = options[O_DIFFUSION]
     hydrostatic_diffusion = diffusion == DIFF_FOURTAKAS
     renormalised_diffusion = diffusion == DIFF_ANTUONO
-    wall_diffusion = diffusion != DIFF_NONE and options[O_DIFFUSION_WALLS] != 0
     pgx = fields[F_GRAD_RHO_X]
     pgy = fields[F_GRAD_RHO_Y]
     use_xsph = options[O_XSPH] != 0
-    wall_visc = params[P_WALL_VISC_FACTOR] if options[O_WALL_NO_SLIP] != 0 else 0.0
     width = nbr.shape[1]
     # the SIMD loop's coefficients: a term a scene leaves off enters with a zero coefficient
     fast_kernel = kernel_id == KERNEL_WENDLAND_C2
@@ -330,7 +452,6 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
         vxi = pvx[i]
         vyi = pvy[i]
         rhoi = prho[i]
-        mi = pmass[i]
         pri = p_rho2[i]
         gxi = pgx[i]
         gyi = pgy[i]
@@ -384,80 +505,24 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
                     mu_scale, mu_cap, True, False)
         if vdt_q > 0:
             visc_dt = (vdt_q + 1) / mu_scale
-        for part in range(2):
-            k_lo = 0 if part == 0 else g2
-            k_hi = g_hi if part == 0 else width
-            for k in range(k_lo, k_hi):
-                j = nbr[i, k]
-                dx = xi - px[j]
-                dy = yi - py[j]
-                r2 = dx * dx + dy * dy
-                if r2 >= support2 or r2 < 1e-24:
-                    continue
-                kj = kind[j]
-                r = math.sqrt(r2)
-                if lennard_jones and (ki == WALL or kj == WALL):
-                    if r < lj_r0:
-                        f = repulsion(lj_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, pmass[j], mi)
-                        ax += f * dx
-                        ay += f * dy
-                    continue
-                if contact and (ki == WALL or kj == WALL) and r < contact_r0:
-                    f = repulsion(contact_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, pmass[j], mi)
-                    ax += f * dx
-                    ay += f * dy
-                q = r * inv_h
-                grad = grad_norm * kernel_shape_derivative_over_q(q, kernel_id)
-                mj = pmass[j]
-                rhoj = prho[j]
-                dvx = vxi - pvx[j]
-                dvy = vyi - pvy[j]
-                vdotr = dvx * dx + dvy * dy
-                drho += mj * vdotr * grad
-                pij = pri + p_rho2[j]
-                inv_r2 = 1.0 / (r2 + eta2)
-                mu_term = h * vdotr * inv_r2
-                visc_scale = 1.0 if kj == FLUID and ki == FLUID else wall_visc
-                if use_artificial and vdotr < 0.0:
-                    pij -= visc_scale * alpha * c0 * mu_term * 2.0 / (rhoi + rhoj)
-                ax -= mj * pij * grad * dx
-                ay -= mj * pij * grad * dy
-                if use_laminar:
-                    lam = visc_scale * mj * 4.0 * nu * grad * r2 * inv_r2 / (rhoi + rhoj)
-                    ax += lam * dvx
-                    ay += lam * dvy
-                if ki == FLUID:
-                    abs_mu = abs(mu_term)
-                    if abs_mu > visc_dt:
-                        visc_dt = abs_mu
-                    vol_j = pvol[j]
-                    div_r -= vol_j * grad * r2
-                    n_neigh += 1
-                    if use_shifting:
-                        cx += vol_j * grad * dx
-                        cy += vol_j * grad * dy
-                    if kj == FLUID:
-                        if diffusion != DIFF_NONE:
-                            psi = rhoi - rhoj
-                            if hydrostatic_diffusion:
-                                psi -= rho_h_coeff * (gx * dx + gy * dy)
-                            elif renormalised_diffusion:
-                                psi -= 0.5 * ((gxi + pgx[j]) * dx + (gyi + pgy[j]) * dy)
-                                fv = grad * vol_j
-                                m00 -= fv * dx * dx
-                                m01 -= fv * dx * dy
-                                m11 -= fv * dy * dy
-                                bx -= (rhoi - rhoj) * fv * dx
-                                by -= (rhoi - rhoj) * fv * dy
-                            drho += delta_hc0 * 2.0 * psi * grad * r2 * inv_r2 * vol_j
-                        if use_xsph:
-                            w = w_norm * kernel_shape(q, kernel_id)
-                            coef = mj * 2.0 / (rhoi + rhoj) * w
-                            xsph_x -= coef * dvx
-                            xsph_y -= coef * dvy
-                    elif wall_diffusion:
-                        psi = rhoi - rhoj - rho_h_coeff * (gx * dx + gy * dy)
-                        drho += delta_hc0 * 2.0 * psi * grad * r2 * inv_r2 * vol_j
+        if g_hi > 0 or g2 < width:
+            (g_drho, g_ax, g_ay, g_xsph_x, g_xsph_y, g_div_r, g_visc_dt, g_neigh, g_m00, g_m01, g_m11, g_bx, g_by,
+             g_cx, g_cy) = general_pairs(i, g_hi, g2, fields, kind, nbr, params, options)
+            drho += g_drho
+            ax += g_ax
+            ay += g_ay
+            xsph_x += g_xsph_x
+            xsph_y += g_xsph_y
+            div_r += g_div_r
+            visc_dt = max(visc_dt, g_visc_dt)
+            n_neigh += g_neigh
+            m00 += g_m00
+            m01 += g_m01
+            m11 += g_m11
+            bx += g_bx
+            by += g_by
+            cx += g_cx
+            cy += g_cy
         if ki == FLUID:
             ax += gx
             ay += gy
