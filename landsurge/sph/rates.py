@@ -17,9 +17,6 @@ import numpy as np
 from numba import njit, prange
 
 from landsurge.sph.kernels import KERNEL_WENDLAND_C2, kernel_shape, kernel_shape_derivative_over_q
-from landsurge.sph.terms import (artificial_viscosity, concentration_gradient, continuity, density_diffusion,
-                                 diffusion_psi, extrapolated_wall_pressure, laminar_viscosity, position_divergence,
-                                 pressure_factor, renormalisation_sums, repulsion, viscous_mu, xsph)
 from landsurge.sph.layout import (DIFF_ANTUONO, DIFF_FOURTAKAS, DIFF_NONE, F_AXW, F_AYW, F_DRY, F_GRAD_RHO_X,
                                   F_GRAD_RHO_Y, F_MASS, F_P, F_P_OVER_RHO2, F_RHO, F_VOLUME, F_VX, F_VY, F_X, F_Y,
                                   FLUID, O_CELL_REACH, O_DIFFUSION, O_DIFFUSION_WALLS, O_KERNEL, O_NCX, O_NCY,
@@ -117,11 +114,22 @@ def adami_wall_pressure(fields, kind, n_active, nbr, nbr_fluid, params, options)
         if sum_w > 1e-12:
             gx = params[P_GX] - fields[F_AXW, i]
             gy = params[P_GY] - fields[F_AYW, i]
-            p_wall = extrapolated_wall_pressure(sum_p, sum_rx, sum_ry, sum_w, gx, gy)
+            p_wall = (sum_p + gx * sum_rx + gy * sum_ry) / sum_w
         if clamp and p_wall < 0.0:
             p_wall = 0.0
         fields[F_P, i] = p_wall
         fields[F_RHO, i] = tait_density(p_wall, params[P_RHO0], params[P_B], params[P_GAMMA])
+
+
+@njit(cache=True, inline="always", fastmath=True)
+def repulsion(r0, r, r2, strength, p1, p2, on_wall, m_other, m_self):
+    """Lennard-Jones factor f of the pair acceleration f r_ij within r0 (Monaghan 1994, eq. 4.6):
+    D ((r0/r)^p1 - (r0/r)^p2) / r^2; a wall particle takes the reaction, scaled by m_fluid / m_wall."""
+    s = r0 / r
+    f = strength * (s ** p1 - s ** p2) / r2
+    if on_wall:
+        f *= m_other / m_self
+    return f
 
 
 @njit(cache=True, inline="always", fastmath=True, error_model="numpy")
@@ -157,175 +165,43 @@ def wendland_fluid_pairs(i, n_pairs, nbr, pk, xi, yi, vxi, vyi, rhoi, pri, gxi, 
         dvx = vxi - pk[j, 2]
         dvy = vyi - pk[j, 3]
         vdotr = dvx * dx + dvy * dy
-        drho += continuity(mj, vdotr, grad)
+        drho += mj * vdotr * grad
         inv_r2 = 1.0 / (r2 + eta2)
-        mu_term = viscous_mu(h, vdotr, inv_r2)
+        mu_term = h * vdotr * inv_r2
         inv_rho_sum = 1.0 / (rhoi + rhoj)
         pij = pri + pk[j, 6]
-        pij -= artificial_viscosity(art_coef, mu_term, inv_rho_sum, vdotr)
-        fp = pressure_factor(mj, pij, grad)
-        ax -= fp * dx
-        ay -= fp * dy
+        pij -= art_coef * mu_term * inv_rho_sum if vdotr < 0.0 else 0.0
+        ax -= mj * pij * grad * dx
+        ay -= mj * pij * grad * dy
         abs_mu = min(abs(mu_term), mu_cap) if inside else 0.0
         vdt_q = max(vdt_q, np.int64(abs_mu * mu_scale))
         vol_j = pk[j, 7]
-        div_r += position_divergence(vol_j, grad, r2)
+        div_r -= vol_j * grad * r2
         n_neigh += 1 if inside else 0
         drho_ij = rhoi - rhoj
-        psi = diffusion_psi(rhoi, rhoj, anto_half, (gxi + pk[j, 8]) * dx + (gyi + pk[j, 9]) * dy,
-                            hydro_coeff if full else 0.0, gx * dx + gy * dy)
-        d00, d01, d11, dbx, dby = renormalisation_sums(grad * vol_j * anto_flag, dx, dy, drho_ij)
-        m00 -= d00
-        m01 -= d01
-        m11 -= d11
-        bx -= dbx
-        by -= dby
+        psi = drho_ij - anto_half * ((gxi + pk[j, 8]) * dx + (gyi + pk[j, 9]) * dy)
+        fv = grad * vol_j * anto_flag
+        m00 -= fv * dx * dx
+        m01 -= fv * dx * dy
+        m11 -= fv * dy * dy
+        bx -= drho_ij * fv * dx
+        by -= drho_ij * fv * dy
         if full:
-            lam = laminar_viscosity(lam_coef, mj, grad, r2, inv_r2, inv_rho_sum)
+            psi -= hydro_coeff * (gx * dx + gy * dy)
+            lam = lam_coef * mj * grad * r2 * inv_r2 * inv_rho_sum
             ax += lam * dvx
             ay += lam * dvy
             w_xsph = a_w3 * a_w * (2.0 * q + 1.0) if inside else 0.0
-            coef = xsph(xsph_coef, mj, inv_rho_sum, w_xsph)
+            coef = xsph_coef * mj * inv_rho_sum * w_xsph
             xsph_x -= coef * dvx
             xsph_y -= coef * dvy
         if full or shifting:
-            fc = shift_flag * concentration_gradient(vol_j, grad)
+            fc = shift_flag * vol_j * grad
             cx += fc * dx
             cy += fc * dy
-        drho += density_diffusion(diff_coef, psi, grad, r2, inv_r2, vol_j)
+        drho += diff_coef * psi * grad * r2 * inv_r2 * vol_j
     return drho, ax, ay, xsph_x, xsph_y, div_r, vdt_q, n_neigh, m00, m01, m11, bx, by, cx, cy
 
-
-@njit(cache=True, error_model="numpy")
-def general_pairs(i, g_hi, g2, fields, kind, nbr, params, options):
-    """The pair sums of particle i that the SIMD loop does not take: nbr[i, :g_hi] (its fluid neighbours, with a
-    kernel other than Wendland C2 or for a wall particle) and nbr[i, g2:] (its wall neighbours), each term from
-    :mod:`landsurge.sph.terms` as :func:`compute_rates`' docstring lists them, plus the Lennard-Jones and contact
-    repulsion (Monaghan 1994, eq. 4.6) and the wall viscosity factor.  Compiled without fastmath: this loop
-    branches on the pair's kinds and does not vectorize, and strict IEEE arithmetic makes its sums the same
-    wherever numba compiles it (under fastmath LLVM may reassociate them differently in different compile
-    contexts).  Returns (drho, ax, ay, xsph_x, xsph_y, div_r, max |mu|, neighbours, the four renormalisation
-    and two concentration-gradient sums) as in :func:`wendland_fluid_pairs`; gravity is added by the caller."""
-    h = params[P_H]
-    inv_h = 1.0 / h
-    support2 = 4.0 * h * h
-    w_norm = params[P_KERNEL_NORM]
-    grad_norm = w_norm * inv_h * inv_h
-    c0 = params[P_C0]
-    eta2 = params[P_ETA2]
-    rho_h_coeff = params[P_RHO0] / (c0 * c0)
-    gx = params[P_GX]
-    gy = params[P_GY]
-    lj_d = params[P_LJ_D]
-    lj_r0 = params[P_LJ_R0]
-    lj_p1 = params[P_LJ_P1]
-    lj_p2 = params[P_LJ_P2]
-    kernel_id = options[O_KERNEL]
-    visc = options[O_VISCOSITY]
-    use_artificial = visc == VISC_ARTIFICIAL or visc == VISC_LAMINAR_ARTIFICIAL
-    use_laminar = visc == VISC_LAMINAR or visc == VISC_LAMINAR_ARTIFICIAL
-    lennard_jones = options[O_WALL] == WALL_LENNARD_JONES
-    contact = options[O_WALL_CONTACT] != 0 and not lennard_jones
-    contact_r0 = params[P_CONTACT_R0]
-    diffusion = options[O_DIFFUSION]
-    hydrostatic_diffusion = diffusion == DIFF_FOURTAKAS
-    renormalised_diffusion = diffusion == DIFF_ANTUONO
-    wall_diffusion = diffusion != DIFF_NONE and options[O_DIFFUSION_WALLS] != 0
-    use_xsph = options[O_XSPH] != 0
-    use_shifting = params[P_SHIFT_A] > 0.0
-    wall_visc = params[P_WALL_VISC_FACTOR] if options[O_WALL_NO_SLIP] != 0 else 0.0
-    art_coef = 2.0 * params[P_ALPHA] * c0
-    lam_coef = 4.0 * params[P_NU]
-    diff_coef = 2.0 * params[P_DELTA] * h * c0
-    xsph_coef = 2.0 * w_norm
-    width = nbr.shape[1]
-    ki = kind[i]
-    xi = fields[F_X, i]
-    yi = fields[F_Y, i]
-    vxi = fields[F_VX, i]
-    vyi = fields[F_VY, i]
-    rhoi = fields[F_RHO, i]
-    mi = fields[F_MASS, i]
-    pri = fields[F_P_OVER_RHO2, i]
-    gxi = fields[F_GRAD_RHO_X, i]
-    gyi = fields[F_GRAD_RHO_Y, i]
-    drho = ax = ay = xsph_x = xsph_y = div_r = visc_dt = m00 = m01 = m11 = bx = by = cx = cy = 0.0
-    n_neigh = 0
-    for part in range(2):
-        k_lo = 0 if part == 0 else g2
-        k_hi = g_hi if part == 0 else width
-        for k in range(k_lo, k_hi):
-            j = nbr[i, k]
-            dx = xi - fields[F_X, j]
-            dy = yi - fields[F_Y, j]
-            r2 = dx * dx + dy * dy
-            if r2 >= support2 or r2 < 1e-24:
-                continue
-            kj = kind[j]
-            r = math.sqrt(r2)
-            mj = fields[F_MASS, j]
-            if lennard_jones and (ki == WALL or kj == WALL):
-                if r < lj_r0:
-                    f = repulsion(lj_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, mj, mi)
-                    ax += f * dx
-                    ay += f * dy
-                continue
-            if contact and (ki == WALL or kj == WALL) and r < contact_r0:
-                f = repulsion(contact_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, mj, mi)
-                ax += f * dx
-                ay += f * dy
-            q = r * inv_h
-            grad = grad_norm * kernel_shape_derivative_over_q(q, kernel_id)
-            rhoj = fields[F_RHO, j]
-            dvx = vxi - fields[F_VX, j]
-            dvy = vyi - fields[F_VY, j]
-            vdotr = dvx * dx + dvy * dy
-            drho += continuity(mj, vdotr, grad)
-            pij = pri + fields[F_P_OVER_RHO2, j]
-            inv_r2 = 1.0 / (r2 + eta2)
-            mu_term = viscous_mu(h, vdotr, inv_r2)
-            visc_scale = 1.0 if kj == FLUID and ki == FLUID else wall_visc
-            inv_rho_sum = 1.0 / (rhoi + rhoj)
-            if use_artificial:
-                pij -= artificial_viscosity(visc_scale * art_coef, mu_term, inv_rho_sum, vdotr)
-            fp = pressure_factor(mj, pij, grad)
-            ax -= fp * dx
-            ay -= fp * dy
-            if use_laminar:
-                lam = laminar_viscosity(visc_scale * lam_coef, mj, grad, r2, inv_r2, inv_rho_sum)
-                ax += lam * dvx
-                ay += lam * dvy
-            if ki != FLUID:
-                continue
-            visc_dt = max(visc_dt, abs(mu_term))
-            vol_j = fields[F_VOLUME, j]
-            div_r += position_divergence(vol_j, grad, r2)
-            n_neigh += 1
-            if use_shifting:
-                fc = concentration_gradient(vol_j, grad)
-                cx += fc * dx
-                cy += fc * dy
-            if kj == FLUID:
-                if diffusion != DIFF_NONE:
-                    psi = diffusion_psi(rhoi, rhoj, 0.5 if renormalised_diffusion else 0.0,
-                                        (gxi + fields[F_GRAD_RHO_X, j]) * dx + (gyi + fields[F_GRAD_RHO_Y, j]) * dy,
-                                        rho_h_coeff if hydrostatic_diffusion else 0.0, gx * dx + gy * dy)
-                    if renormalised_diffusion:
-                        d00, d01, d11, dbx, dby = renormalisation_sums(grad * vol_j, dx, dy, rhoi - rhoj)
-                        m00 -= d00
-                        m01 -= d01
-                        m11 -= d11
-                        bx -= dbx
-                        by -= dby
-                    drho += density_diffusion(diff_coef, psi, grad, r2, inv_r2, vol_j)
-                if use_xsph:
-                    coef = xsph(xsph_coef, mj, inv_rho_sum, kernel_shape(q, kernel_id))
-                    xsph_x -= coef * dvx
-                    xsph_y -= coef * dvy
-            elif wall_diffusion:
-                psi = diffusion_psi(rhoi, rhoj, 0.0, 0.0, rho_h_coeff, gx * dx + gy * dy)
-                drho += density_diffusion(diff_coef, psi, grad, r2, inv_r2, vol_j)
-    return drho, ax, ay, xsph_x, xsph_y, div_r, visc_dt, n_neigh, m00, m01, m11, bx, by, cx, cy
 
 @njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
 def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, options, rates, pk):
@@ -378,9 +254,8 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
     up: a maximum over floats keeps LLVM from vectorizing); its neighbours' values come from a packed copy ``pk``
     (one row per particle, filled here).  Without laminar viscosity, XSPH and the Fourtakas term (the default)
     the loop is compiled without them.  The same pairs with other kernels, the fluid-wall pairs (Lennard-Jones,
-    contact, wall viscosity) and the sums of wall particles run in the general loop, :func:`general_pairs`,
-    compiled without fastmath (fluid-wall pairs are 1-2 % of a fluid particle's list entries).  Each pair term
-    is one inlined function of :mod:`landsurge.sph.terms`, which both loops call.
+    contact, wall viscosity) and the sums of wall particles run in the general loop (a loop like this one for
+    the fluid-wall pairs was measured no faster: they are 1-2 % of a fluid particle's list entries).
     """
     h = params[P_H]
     inv_h = 1.0 / h
@@ -395,17 +270,26 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
     rho_h_coeff = params[P_RHO0] / (c0 * c0)
     gx = params[P_GX]
     gy = params[P_GY]
+    lj_d = params[P_LJ_D]
+    lj_r0 = params[P_LJ_R0]
+    lj_p1 = params[P_LJ_P1]
+    lj_p2 = params[P_LJ_P2]
     kernel_id = options[O_KERNEL]
     visc = options[O_VISCOSITY]
     use_artificial = visc == VISC_ARTIFICIAL or visc == VISC_LAMINAR_ARTIFICIAL
     use_laminar = visc == VISC_LAMINAR or visc == VISC_LAMINAR_ARTIFICIAL
     wall_model = options[O_WALL]
+    lennard_jones = wall_model == WALL_LENNARD_JONES
+    contact = options[O_WALL_CONTACT] != 0 and not lennard_jones
+    contact_r0 = params[P_CONTACT_R0]
     diffusion = options[O_DIFFUSION]
     hydrostatic_diffusion = diffusion == DIFF_FOURTAKAS
     renormalised_diffusion = diffusion == DIFF_ANTUONO
+    wall_diffusion = diffusion != DIFF_NONE and options[O_DIFFUSION_WALLS] != 0
     pgx = fields[F_GRAD_RHO_X]
     pgy = fields[F_GRAD_RHO_Y]
     use_xsph = options[O_XSPH] != 0
+    wall_visc = params[P_WALL_VISC_FACTOR] if options[O_WALL_NO_SLIP] != 0 else 0.0
     width = nbr.shape[1]
     # the SIMD loop's coefficients: a term a scene leaves off enters with a zero coefficient
     fast_kernel = kernel_id == KERNEL_WENDLAND_C2
@@ -452,6 +336,7 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
         vxi = pvx[i]
         vyi = pvy[i]
         rhoi = prho[i]
+        mi = pmass[i]
         pri = p_rho2[i]
         gxi = pgx[i]
         gyi = pgy[i]
@@ -505,24 +390,80 @@ def compute_rates(fields, kind, n_active, nbr, nbr_fluid, nbr_wall, params, opti
                     mu_scale, mu_cap, True, False)
         if vdt_q > 0:
             visc_dt = (vdt_q + 1) / mu_scale
-        if g_hi > 0 or g2 < width:
-            (g_drho, g_ax, g_ay, g_xsph_x, g_xsph_y, g_div_r, g_visc_dt, g_neigh, g_m00, g_m01, g_m11, g_bx, g_by,
-             g_cx, g_cy) = general_pairs(i, g_hi, g2, fields, kind, nbr, params, options)
-            drho += g_drho
-            ax += g_ax
-            ay += g_ay
-            xsph_x += g_xsph_x
-            xsph_y += g_xsph_y
-            div_r += g_div_r
-            visc_dt = max(visc_dt, g_visc_dt)
-            n_neigh += g_neigh
-            m00 += g_m00
-            m01 += g_m01
-            m11 += g_m11
-            bx += g_bx
-            by += g_by
-            cx += g_cx
-            cy += g_cy
+        for part in range(2):
+            k_lo = 0 if part == 0 else g2
+            k_hi = g_hi if part == 0 else width
+            for k in range(k_lo, k_hi):
+                j = nbr[i, k]
+                dx = xi - px[j]
+                dy = yi - py[j]
+                r2 = dx * dx + dy * dy
+                if r2 >= support2 or r2 < 1e-24:
+                    continue
+                kj = kind[j]
+                r = math.sqrt(r2)
+                if lennard_jones and (ki == WALL or kj == WALL):
+                    if r < lj_r0:
+                        f = repulsion(lj_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, pmass[j], mi)
+                        ax += f * dx
+                        ay += f * dy
+                    continue
+                if contact and (ki == WALL or kj == WALL) and r < contact_r0:
+                    f = repulsion(contact_r0, r, r2, lj_d, lj_p1, lj_p2, ki == WALL, pmass[j], mi)
+                    ax += f * dx
+                    ay += f * dy
+                q = r * inv_h
+                grad = grad_norm * kernel_shape_derivative_over_q(q, kernel_id)
+                mj = pmass[j]
+                rhoj = prho[j]
+                dvx = vxi - pvx[j]
+                dvy = vyi - pvy[j]
+                vdotr = dvx * dx + dvy * dy
+                drho += mj * vdotr * grad
+                pij = pri + p_rho2[j]
+                inv_r2 = 1.0 / (r2 + eta2)
+                mu_term = h * vdotr * inv_r2
+                visc_scale = 1.0 if kj == FLUID and ki == FLUID else wall_visc
+                if use_artificial and vdotr < 0.0:
+                    pij -= visc_scale * alpha * c0 * mu_term * 2.0 / (rhoi + rhoj)
+                ax -= mj * pij * grad * dx
+                ay -= mj * pij * grad * dy
+                if use_laminar:
+                    lam = visc_scale * mj * 4.0 * nu * grad * r2 * inv_r2 / (rhoi + rhoj)
+                    ax += lam * dvx
+                    ay += lam * dvy
+                if ki == FLUID:
+                    abs_mu = abs(mu_term)
+                    if abs_mu > visc_dt:
+                        visc_dt = abs_mu
+                    vol_j = pvol[j]
+                    div_r -= vol_j * grad * r2
+                    n_neigh += 1
+                    if use_shifting:
+                        cx += vol_j * grad * dx
+                        cy += vol_j * grad * dy
+                    if kj == FLUID:
+                        if diffusion != DIFF_NONE:
+                            psi = rhoi - rhoj
+                            if hydrostatic_diffusion:
+                                psi -= rho_h_coeff * (gx * dx + gy * dy)
+                            elif renormalised_diffusion:
+                                psi -= 0.5 * ((gxi + pgx[j]) * dx + (gyi + pgy[j]) * dy)
+                                fv = grad * vol_j
+                                m00 -= fv * dx * dx
+                                m01 -= fv * dx * dy
+                                m11 -= fv * dy * dy
+                                bx -= (rhoi - rhoj) * fv * dx
+                                by -= (rhoi - rhoj) * fv * dy
+                            drho += delta_hc0 * 2.0 * psi * grad * r2 * inv_r2 * vol_j
+                        if use_xsph:
+                            w = w_norm * kernel_shape(q, kernel_id)
+                            coef = mj * 2.0 / (rhoi + rhoj) * w
+                            xsph_x -= coef * dvx
+                            xsph_y -= coef * dvy
+                    elif wall_diffusion:
+                        psi = rhoi - rhoj - rho_h_coeff * (gx * dx + gy * dy)
+                        drho += delta_hc0 * 2.0 * psi * grad * r2 * inv_r2 * vol_j
         if ki == FLUID:
             ax += gx
             ay += gy
