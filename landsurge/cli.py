@@ -15,6 +15,22 @@ def _fail(message: str) -> None:
     sys.exit(2)
 
 
+def _fix_threads(threads: int) -> int:
+    """--threads N: every run of this process uses N numba threads, at most the usable cores (a warning says
+    when N was more)."""
+    import os
+
+    from landsurge.runs.threads import THREADS_ENV, usable_cpus
+
+    cores = usable_cpus()
+    if threads > cores:
+        click.echo(f"warning: --threads {threads} exceeds the {cores} usable CPU core(s) of this machine; "
+                   f"oversubscribed parallel loops run far slower than the sharing explains: using {cores}", err=True)
+        threads = cores
+    os.environ[THREADS_ENV] = str(threads)
+    return threads
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="landsurge")
 def main():
@@ -41,11 +57,17 @@ def main():
               "rewritten every few seconds (costs at most 5 % of the run time; reported as live_time_s)")
 @click.option("--live-every", "live_every_s", type=float, default=3.0, show_default=True,
               help="seconds of wall time between live redraws (at least)")
+@click.option("--threads", type=click.IntRange(min=1), default=None,
+              help="numba threads (default: this run's share of the usable cores among the landsurge runs on the "
+              "machine, rechecked as they start and end); more than the cores is corrected with a warning")
 def run(scene_file, out_dir, dx_m, t_end_s, assignments, fidelity, target_error, target_measure, progress, live,
-        live_every_s):
+        live_every_s, threads):
     """Run SCENE_FILE and write summary.json, timeseries.csv/.xlsx, probe PNGs and VTK snapshots."""
     from landsurge.scenes.loading import load_scene
     from landsurge.scenes.schema import SceneError
+
+    if threads is not None:
+        _fix_threads(threads)
 
     given = [name for name, v in (("--dx", dx_m), ("--fidelity", fidelity), ("--target-error", target_error))
              if v is not None]
@@ -145,10 +167,45 @@ def validate(out_dir, quick, presets):
 @click.option("--solution", "solution", default=None, metavar="PRESETS",
               help="instead: time to solution, full runs of the dam break and the reservoir landslide at each "
               "fidelity preset (comma-separated, e.g. draft,standard)")
-def bench(sizes, steps, threads, assignments, out_file, render, render_n, scaling, terms, solution):
+@click.option("--answer", is_flag=True, help="instead: the README's main job end to end in a fresh process, split "
+              "into start-up, set-up, compilation (cold and cached), steps, checks, outputs, files, plots, report "
+              "and animation")
+@click.option("--cold/--no-cold", default=True, show_default=True,
+              help="--answer: compile into an empty cache first (the cold figure), then time the job on it")
+@click.option("--fairness", is_flag=True, help="instead: the reservoir landslide at draft spacing alone and two "
+              "runs at once (sharing the cores, and each on all of them as before): fair is at most 2.3x alone")
+def bench(sizes, steps, threads, assignments, out_file, render, render_n, scaling, terms, solution, answer, cold,
+          fairness):
     """Dam-break throughput at several particle counts (compile time reported separately)."""
     from landsurge.scenes.schema import SceneError
 
+    if fairness:
+        from landsurge.workflows.bench import fairness_benchmark
+
+        table = fairness_benchmark(modes=("shared", "oversubscribed", "passive"))
+        click.echo(table.to_string(index=False, formatters={"loop_wall_s": "{:.1f}".format,
+                                                            "ratio_to_alone": "{:.2f}".format}))
+        if out_file:
+            table.to_csv(out_file, index=False)
+        return
+
+    if answer:
+        from landsurge.workflows.bench import MAIN_JOB_STUDY, answer_breakdown
+
+        r = answer_breakdown(cold=cold)
+        table = r["table"]
+        click.echo(table.to_string(index=False, formatters={"seconds": "{:.2f}".format, "share": "{:.1%}".format}))
+        s = r["summary"]
+        click.echo(f"{MAIN_JOB_STUDY}: {s.get('n_fluid_particles')} fluid particles, {s.get('n_steps')} steps to "
+                   f"t = {s.get('simulated_time_s') or 0:.4g} s, status {s.get('status')}, run-up "
+                   f"{s.get('runup_status')}, {s.get('threads')} thread(s); end to end {r['wall_s']:.1f} s"
+                   + (f"; compilation into an empty cache {r['cold_compile_s']:.1f} s" if r["cold_compile_s"]
+                      else ""))
+        if s.get("stop_reason"):
+            click.echo(f"  run ended: {s['stop_reason']}")
+        if out_file:
+            table.to_csv(out_file, index=False)
+        return
     if terms or solution:
         from landsurge.workflows.bench import term_costs, time_to_solution
 
@@ -262,7 +319,13 @@ def _scene_for_target(scene_file, overrides, scene, target, measure):
 @click.option("--plots/--no-plots", default=True,
               help="write each case's PNG figures and report.pdf, and the batch report.pdf")
 @click.option("--force", is_flag=True, help="rerun every case, even the unchanged ones")
-def batch_command(table, out_dir, workers, scheduler, progress, plots, force):
+@click.option("--threads", type=click.IntRange(min=1), default=None,
+              help="numba threads per case (default: each run's share of the cores among the landsurge runs on "
+              "the machine); workers x threads above the cores is corrected with a warning")
+@click.option("--animation/--no-animation", default=True,
+              help="each case's particle animation in its report (--no-animation: `landsurge report CASE_DIR` "
+              "makes it later)")
+def batch_command(table, out_dir, workers, scheduler, progress, plots, force, threads, animation):
     """Run every row of TABLE (.xlsx or .csv) as a case; summary.csv/.xlsx in the batch folder.
 
     The table has a case_id column, a base scene (a base_scene column, or a 'settings' sheet with a
@@ -287,7 +350,7 @@ def batch_command(table, out_dir, workers, scheduler, progress, plots, force):
             previous = None
     try:
         result = run_batch(table, out_dir, workers=workers, scheduler=scheduler, progress=progress, plots=plots,
-                           force=force, echo=click.echo)
+                           force=force, echo=click.echo, threads=threads, animation=animation)
     except TableError as err:
         _fail(str(err))
     finally:

@@ -34,7 +34,10 @@ slide:
 solver:
   eos: {sound_speed_coefficient: 200.0}   # the paper's c0 = sqrt(200 g H) = 313 m/s, 18 times the slide's speed
 resolution: {dx_m: 1.0}
-time: {t_end_s: 25.0, output_interval_s: 0.05}
+# The run ends when its answer is known (the slide at rest, the run-up past its peak, the waves' energy
+# under a quarter of its peak), at the latest at t_end_s; at t = 25 s, where runs used to end, the run-up had not
+# peaked.
+time: {t_end_s: 60.0, output_interval_s: 0.05, stop: answer_known}
 gauges:
   - {name: G1, x_m: 110.0}
   - {name: G2, x_m: 170.0}

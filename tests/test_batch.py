@@ -25,7 +25,8 @@ BASE = STUDIES / "reservoir_landslide.yaml"
 TINY = {"dx_m": "4.0", "t_end_s": "1.0", "output.snapshot_times_s": "[]"}
 TINY_OVERRIDES = ["resolution.dx_m=4.0", "time.t_end_s=1.0", "output.snapshot_times_s=[]"]
 # summary numbers that depend on the machine (its load, the threads a run got), not on the inputs
-TIMING_KEYS = {"run_time_s", "compile_time_s", "particle_steps_per_s", "wall_time_s", "threads"}
+TIMING_KEYS = {"run_time_s", "compile_time_s", "particle_steps_per_s", "wall_time_s", "loop_wall_time_s", "threads",
+               "threads_min", "threads_max", "usable_cpus", "concurrent_runs_max"}
 
 
 def write_csv(path, header, rows):
@@ -442,3 +443,27 @@ def test_batch_runs_fewer_workers_when_the_cases_do_not_fit_together(tmp_path, m
     assert any("running 1 worker(s) instead of 2" in m for m in messages)
     info = json.loads((tmp_path / "out" / "batch.json").read_text())
     assert info["workers"] == 1 and "instead of 2" in info["workers_limited_by_memory"]
+
+
+def test_more_workers_or_threads_than_cores_are_corrected_with_a_warning(tmp_path, monkeypatch):
+    """Oversubscribed parallel loops slow each other far more than sharing explains (docs/performance.md): a
+    batch asking more workers, or workers x threads, than the usable cores runs fewer, and says so."""
+    import landsurge.workflows.batch as batch
+
+    monkeypatch.setattr(batch, "available_cores", lambda: 2)
+    header = ["case_id", "base_scene", *TINY, "slide.friction_angle_deg"]
+    table = write_csv(tmp_path / "bad.csv", header, [["only_bad", str(BASE), *TINY.values(), "95"]])
+    messages = []
+    result = run_batch(table, tmp_path / "out1", workers=5, progress=False, plots=False, echo=messages.append)
+    assert result.workers == 1  # the one case (invalid: nothing runs)
+    assert any("--workers 5 exceeds the 2 usable CPU core(s)" in m and "running 2 at once" in m for m in messages)
+    messages.clear()
+    rows = [[f"c{k}", str(BASE), *TINY.values(), "12"] for k in range(2)]
+    table = write_csv(tmp_path / "two.csv", header, rows)
+    result = run_batch(table, tmp_path / "out2", workers=2, threads=2, progress=False, plots=False,
+                       echo=messages.append)
+    info = json.loads((tmp_path / "out2" / "batch.json").read_text())
+    assert any("2 worker(s) x --threads 2 exceeds the 2 usable CPU core(s); running 1 thread(s) per worker" in m
+               for m in messages)
+    assert info["numba_threads"] == 1 and info["numba_threads_fixed"]
+    assert result.n_failed == 0 and all(r["numba_threads"] == 1 for r in result.rows)

@@ -238,7 +238,7 @@ def density_batch(tmp_path_factory):
 def test_batch_json_records_the_base_scene_values(density_batch):
     info = json.loads((density_batch["out"] / "batch.json").read_text())
     cases = prepare_cases(read_case_table(density_batch["table"]), density_batch["out"])
-    assert info["base_inputs"] == {"resolution.dx_m": 1.0, "time.t_end_s": 25.0,
+    assert info["base_inputs"] == {"resolution.dx_m": 1.0, "time.t_end_s": 60.0,
                                    "output.snapshot_times_s": [4.0, 8.0, 10.0, 12.0, 14.2, 18.0, 25.0],
                                    "description": cases[0].scene.description, DENSITY: 2600.0}
     assert info["base_inputs_by_scene"] is None
@@ -265,7 +265,7 @@ def test_a_batch_case_report_names_its_case_and_its_varied_inputs(density_batch,
     first = " ".join((reader.pages[0].extract_text() or "").split())
     assert "dense: summary" in first
     assert "Scene reservoir_landslide (batch table density.csv, row 3): a denser slide" in first
-    assert "Varied inputs: resolution.dx_m = 4 (base 1); time.t_end_s = 1 (base 25); output.snapshot_times_s = " \
+    assert "Varied inputs: resolution.dx_m = 4 (base 1); time.t_end_s = 1 (base 60); output.snapshot_times_s = " \
            "[] (base [4.0, 8.0, 10.0, 12.0, 14.2, 18.0, 25.0]); slide.density_kgm3 = 2200 (base 2600)" in first
     assert "description =" not in first                  # the row's description is shown, not listed as varied
     for page in reader.pages:

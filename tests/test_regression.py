@@ -41,8 +41,9 @@ CASES = {
 # the result files whose every column is compared (those a run writes)
 SERIES = ("timeseries.csv", "diagnostics.csv", "slide.csv", "envelope.csv")
 # not behaviour: the clock, the build and where and when it ran
-VOLATILE = {"run_time_s", "compile_time_s", "particle_steps_per_s", "loop_wall_time_s", "finished_at", "git_revision",
-            "machine", "landsurge_version", "scene_hash", "out_dir", "scene_file"}
+VOLATILE = {"run_time_s", "compile_time_s", "particle_steps_per_s", "loop_wall_time_s", "time_breakdown_s",
+            "finished_at", "git_revision", "machine", "landsurge_version", "scene_hash", "out_dir", "scene_file",
+            "threads_min", "threads_max", "threads_fixed", "usable_cpus", "concurrent_runs_max"}
 
 
 def flatten(value, prefix=""):
@@ -135,3 +136,35 @@ def test_comparison_flags_a_change_in_the_last_digits():
     assert column_deviation([0.0, 1.5], want) == math.inf
     assert same_scalar(0.1, 0.1) and not same_scalar(0.1 * (1 + 1e-10), 0.1)
     assert flatten({"a": {"b": 1, "run_time_s": 2.0}, "c": [1, 2]}) == {"a.b": 1, "c": [1, 2]}
+
+
+FRESH_AND_CACHED = """
+import json, os, sys, tempfile
+sys.path.insert(0, {tests!r})
+from test_regression import run_case
+print(json.dumps(run_case("beach_solitary_wave", tempfile.mkdtemp())))
+"""
+
+
+def test_fresh_and_cached_compilations_agree(tmp_path):
+    """The stored truth holds only if the numbers do not depend on the cache's state: the beach case compiled
+    into an empty cache and then loaded from it gives the same summary and series, bit for bit.  (Numba's
+    cache-loaded code has differed from its fresh compilation for some forms of the pair loop.)"""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), NUMBA_NUM_THREADS="1", MPLBACKEND="Agg")
+    code = FRESH_AND_CACHED.format(tests=str(Path(__file__).resolve().parent))
+    runs = []
+    for _ in range(2):  # compiled, then loaded from the cache the first wrote
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900)
+        assert out.returncode == 0, out.stderr[-2000:]
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    assert any((tmp_path / "cache").rglob("*.nbi")), "the first run wrote no cache"
+    fresh, cached = runs
+    assert fresh["summary"].keys() == cached["summary"].keys()
+    # as JSON text: every float to its last digit, and NaN equal to NaN
+    for key in fresh["summary"]:
+        assert json.dumps(fresh["summary"][key]) == json.dumps(cached["summary"][key]), key
+    assert json.dumps(fresh["series"], sort_keys=True) == json.dumps(cached["series"], sort_keys=True)

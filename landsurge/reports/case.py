@@ -18,6 +18,7 @@ from landsurge.reports.landslide_plots import (SPEED_PERCENTILE, _draw_valley, _
 from landsurge.scenes.schema import Scene
 from landsurge.runs.wave_records import PEAK_AT_END_FRACTION
 from landsurge.reports.animation import write_animation
+from landsurge.runs.timing import stage
 from landsurge.reports.batch_report import TEXT_FIELDS, _input_text, _same_value
 from landsurge.reports.pages import (CONTENT, DENSITY_ERROR_BULK_LIMIT, DENSITY_ERROR_LIMIT, DENSITY_ERROR_TARGET, PAGE,
                                      RC, SLIDE_COLOR, SNAPSHOTS_PER_PAGE, _Graphics, _Pages, _get, _paragraphs,
@@ -274,7 +275,7 @@ def _resolution_line(case):
     ratio = _get(s, "water_depth_over_dx") or case.scene.water_depth_m / dx
     return (f"Resolution: dx = {fmt(dx, 'm')}, H/dx = {fmt(ratio)}, {s.get('n_fluid_particles', 'n/a')} water "
             f"particles ({s.get('n_wall_particles', 'n/a')} wall), {s.get('n_steps', 'n/a')} time steps to "
-            f"t = {fmt(_get(s, 'simulated_time_s'), 's')}; run time {fmt(_get(s, 'run_time_s'), 's')}, "
+            f"t = {fmt(_get(s, 'simulated_time_s'), 's')}{_stop_clause(s)}; run time {fmt(_get(s, 'run_time_s'), 's')}, "
             f"compile time {fmt(_get(s, 'compile_time_s'), 's')}.")
 
 
@@ -396,6 +397,16 @@ def _title_page(case):
     return draw
 
 
+def _stop_clause(s) -> str:
+    """Why the run ended where it did, for a run that stops when its answer is known (time.stop: answer_known);
+    the inputs page's resolution table gives the whole reason."""
+    if s.get("stop") != "answer_known":
+        return ""
+    if s.get("answer_known"):
+        return ", where its answer was known (time.stop: answer_known)"
+    return ", its end time, before its answer was known (time.stop: answer_known)"
+
+
 def _tank_key_rows(case):
     s = case.summary
     rows = [["Water particles", str(s.get("n_fluid_particles", "n/a")), f"{s.get('n_wall_particles', 'n/a')} "
@@ -473,6 +484,8 @@ def _resolution_rows(case):
              ["Water particles / wall particles", f"{s.get('n_fluid_particles', 'n/a')} / "
                                                   f"{s.get('n_wall_particles', 'n/a')}"],
              ["End time / output interval", f"{fmt(sc.time.t_end_s, 's')} / {fmt(sc.time.output_interval_s, 's')}"]]
+    if s.get("stop_reason"):
+        rows.append(["Run ended at / why", f"{fmt(_get(s, 'simulated_time_s'), 's')}: {s['stop_reason']}"])
     rows.append(["Time step taken", f"{fmt(_get(s, 'dt_min_s'), 's')} to {fmt(_get(s, 'dt_max_s'), 's')}"])
     if sc.output.snapshot_times_s:
         rows.append(["Snapshot times", ", ".join(fmt(t) for t in sc.output.snapshot_times_s) + " s"])
@@ -695,9 +708,10 @@ def _draw_probes_native(ts):
 
 
 # ----------------------------------------------------------------------------- case report
-def build_case_report(result_dir, *, animation: bool = True) -> Path:
+def build_case_report(result_dir, *, animation: bool = True, clock=None) -> Path:
     """Write result_dir/report.pdf (its figures also as PNGs under result_dir/report/) and, from frames.npz,
-    the particle animation. Built from the result files alone. Returns the PDF's path."""
+    the particle animation. Built from the result files alone. Returns the PDF's path.  ``clock``: a
+    :class:`landsurge.runs.timing.StageClock` that receives the animation's time."""
     case = _Case(Path(result_dir))
     folder = case.dir / "report"
     folder.mkdir(exist_ok=True)
@@ -705,7 +719,8 @@ def build_case_report(result_dir, *, animation: bool = True) -> Path:
     anim = None
     anim_note = "no animation: the result folder has no frames.npz"
     if animation and (case.dir / "frames.npz").is_file():
-        anim = write_animation(case.dir)
+        with stage(clock, "animation"):
+            anim = write_animation(case.dir)
         anim_note = f"animation of the particles: {anim.name}" if anim else "no animation: frames.npz is empty"
     elif (case.dir / "frames.npz").is_file():   # not rebuilt this time: name the one a run made, if any
         made = [p.name for p in (case.dir / "animation.mp4", case.dir / "animation.gif") if p.is_file()]

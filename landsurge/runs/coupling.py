@@ -15,6 +15,7 @@ Each SPH step (the water solver picks dt from its stability limits):
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -29,6 +30,7 @@ from landsurge.sph.layout import S_PISTON_HELD_STEPS, S_PISTON_X, S_PISTON_X_HIG
 from landsurge.sph.scheme import DampingZone, PistonAbsorber, build_scheme
 from landsurge.sph.solver import WaterSolver
 from landsurge.scenes.valley import build_valley_particles
+from landsurge.runs.timing import StageClock
 
 # fluid closer than 0.85 spacings to a wall particle is pushed back (docs/landslides.md): without it a
 # coupled wedge let water 0.65 dx into the ground and 0.9 dx into its own faces at dx = 0.05 m
@@ -64,16 +66,22 @@ class LoadsTable:
 
 
 def make_dynamics(scene: Scene, body: SlideBody, path: GroundPath, loads_step_m: float):
-    """The slide's equation of motion for the scene's mode, with loads tabulated every ``loads_step_m``."""
+    """The slide's equation of motion for the scene's mode and the loads the run records at each output: for
+    a computed mode tabulated every ``loads_step_m`` (the equation of motion reads them every step); a prescribed
+    motion reads only the slide's mass, so its loads are evaluated exactly, at the outputs alone, and its set-up
+    does not grow with the resolution."""
     sl = scene.slide
     s_max = max(path.length_m - body.length_m, sl.start_s_m)
-    loads = LoadsTable(body, 0.0, s_max, loads_step_m)
     if sl.mode == "prescribed":
         motion = PrescribedMotion.from_file(sl.prescribed.file, sl.prescribed.time_column,
                                             sl.prescribed.position_column, sl.prescribed.stop_duration_s)
         # the file gives the distance travelled; the body's s is measured from the profile's first point
         motion = motion.offset(sl.start_s_m)
-        return PrescribedDynamics(loads, motion), loads
+        mass_only = SlideLoads(mass_kg=body.mass_kg, gravity_along_N=0.0, gravity_normal_N=0.0,
+                               mass_curvature_kg_per_m=0.0, submerged_area_m2=0.0, buoyancy_along_N=0.0,
+                               buoyancy_normal_N=0.0, frontal_height_m=0.0)
+        return PrescribedDynamics(lambda _s: mass_only, motion), body.loads
+    loads = LoadsTable(body, 0.0, s_max, loads_step_m)
     dyn = SlideDynamics(loads, mode=MODE_NAMES[sl.mode], friction_coefficient=sl.mu,
                         drag_coefficient=sl.drag_coefficient, added_mass_coefficient=sl.added_mass_coefficient,
                         water_density_kgm3=scene.water.density_kgm3, s0_m=sl.start_s_m, v0_mps=sl.initial_speed_mps)
@@ -186,40 +194,47 @@ class CoupledLandslide:
 
     def __init__(self, scene: Scene):
         self.scene = scene
+        self.clock = clock = StageClock()  # set-up stages here; the run adds its own (runs.timing)
+        self.sph_time_s = 0.0  # time in the compiled SPH steps of step(), the rest of it is the slide's coupling
         self.dx = scene.resolution.dx_m
-        self.path = make_path(scene)
-        self.body = make_body(scene, self.path) if scene.slide is not None else None
-        self.sound_speed = valley_sound_speed(scene, self.body, self.path)
+        with clock.stage("slide path and body"):
+            self.path = make_path(scene)
+            self.body = make_body(scene, self.path) if scene.slide is not None else None
+        with clock.stage("sound speed"):
+            self.sound_speed = valley_sound_speed(scene, self.body, self.path)
         self.c0 = self.sound_speed["c0_mps"]
         self.work_on_water_J = 0.0  # work of the slide on the water: sum over steps of -Q_along ds (J/m)
-        self.particles, self.slide_xi, self.slide_eta = build_valley_particles(scene, self.dx, self.c0, self.path,
-                                                                               self.body)
-        p = self.particles
-        solver_config = scene.solver
-        if solver_config.walls.contact_distance_factor is None:
-            # a moving slide squeezes water against the ground and its own faces: contact repulsion on
-            solver_config = solver_config.model_copy(update={"walls": solver_config.walls.model_copy(
-                update={"contact_distance_factor": VALLEY_CONTACT_DISTANCE_FACTOR})})
-        self.solver_config = solver_config
-        end = scene.valley.absorbing_end
-        damping = damping_zone(scene, end) if end is not None and end.damped else None
-        piston, face = piston_absorber(scene, end, p) if end is not None and end.active else (None, None)
-        self.params, self.options, self.h = build_scheme(
-            solver_config, dx=self.dx, spacing=p.spacing, rho0=scene.water.density_kgm3, c0=self.c0,
-            gravity=scene.gravity_mps2, water_depth=scene.water_depth_m, domain=p.domain, damping=damping,
-            piston=piston)
-        self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options, vx=p.vx,
-                                  vy=p.vy)
-        if piston is not None:
-            self.solver.start_piston(face)
-            self.piston_start_x_m = face
+        with clock.stage("particle build"):
+            self.particles, self.slide_xi, self.slide_eta = build_valley_particles(scene, self.dx, self.c0,
+                                                                                   self.path, self.body)
+        with clock.stage("solver set-up"):
+            p = self.particles
+            solver_config = scene.solver
+            if solver_config.walls.contact_distance_factor is None:
+                # a moving slide squeezes water against the ground and its own faces: contact repulsion on
+                solver_config = solver_config.model_copy(update={"walls": solver_config.walls.model_copy(
+                    update={"contact_distance_factor": VALLEY_CONTACT_DISTANCE_FACTOR})})
+            self.solver_config = solver_config
+            end = scene.valley.absorbing_end
+            damping = damping_zone(scene, end) if end is not None and end.damped else None
+            piston, face = piston_absorber(scene, end, p) if end is not None and end.active else (None, None)
+            self.params, self.options, self.h = build_scheme(
+                solver_config, dx=self.dx, spacing=p.spacing, rho0=scene.water.density_kgm3, c0=self.c0,
+                gravity=scene.gravity_mps2, water_depth=scene.water_depth_m, domain=p.domain, damping=damping,
+                piston=piston)
+            self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options, vx=p.vx,
+                                      vy=p.vy)
+            if piston is not None:
+                self.solver.start_piston(face)
+                self.piston_start_x_m = face
         self.dynamics = None
         self.loads = None
         self.last_fluid_force = (0.0, 0.0, 0.0, 0.0)  # (Q_along, Q_normal, Fx, Fz) of the last step
         self.max_path_s = self.path.length_m
         if self.body is not None:
-            self.dynamics, self.loads = make_dynamics(scene, self.body, self.path,
-                                                      min(0.25 * p.spacing, self.body.length_m / 100.0))
+            with clock.stage("slide load table"):
+                self.dynamics, self.loads = make_dynamics(scene, self.body, self.path,
+                                                          min(0.25 * p.spacing, self.body.length_m / 100.0))
             self.max_path_s = self.path.length_m - self.body.length_m
             self.n_slide = int(np.count_nonzero(p.body == L.SLIDE_BODY))
             self.stopped_at_profile_end = False
@@ -276,7 +291,9 @@ class CoupledLandslide:
         d = self.dynamics
         s_start = d.position_m
         self.place_slide()
+        start = time.perf_counter()
         taken = sv.advance(math.inf, max_steps=1)
+        self.sph_time_s += time.perf_counter() - start
         if taken == 0:
             return 0.0
         dt = sv.dt_s

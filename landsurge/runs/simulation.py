@@ -29,6 +29,8 @@ from landsurge.sph.layout import S_DT_CAPPED_STEPS, S_DT_MAX_SEEN, S_DT_MIN
 from landsurge.sph.scheme import build_scheme
 from landsurge.sph.solver import WaterSolver
 from landsurge.scenes.tank import build_tank_particles
+from landsurge.runs.threads import ThreadShare
+from landsurge.runs.timing import StageClock
 
 DIAGNOSTIC_COLUMNS = ("time_s", "dt_s", "step", "max_density_error", "density_error_p99", "energy_J_per_m",
                       "max_speed_mps", "fluid_particles_removed")
@@ -110,17 +112,21 @@ class Simulation:
 
     density_error_p99_max: float | None = None  # the largest 99th percentile of the density error at an output
     live = None  # the live view of a run, while it runs
+    stop_requested = False  # set by a callback when the run's answer is known (time.stop: answer_known)
 
     def __init__(self, scene: Scene):
         self.scene = scene
+        self.clock = StageClock()
         self.dx = scene.resolution.dx_m
         self.c0 = scene.sound_speed_mps()
-        self.particles = build_tank_particles(scene, self.dx, self.c0)
-        self.params, self.options, self.h = build_scheme(
-            scene.solver, dx=self.dx, spacing=self.particles.spacing, rho0=scene.water.density_kgm3,
-            c0=self.c0, gravity=scene.gravity_mps2, water_depth=scene.water_depth_m, domain=self.particles.domain)
-        p = self.particles
-        self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options)
+        with self.clock.stage("particle build"):
+            self.particles = build_tank_particles(scene, self.dx, self.c0)
+        with self.clock.stage("solver set-up"):
+            self.params, self.options, self.h = build_scheme(
+                scene.solver, dx=self.dx, spacing=self.particles.spacing, rho0=scene.water.density_kgm3,
+                c0=self.c0, gravity=scene.gravity_mps2, water_depth=scene.water_depth_m, domain=self.particles.domain)
+            p = self.particles
+            self.solver = WaterSolver(p.x, p.y, p.kind, p.mass, p.rho, p.body, self.params, self.options)
         self.n_fluid = p.n_fluid
         self.n_wall = p.n_wall
         # where each pressure probe is read (its point, or the points of its sensor face)
@@ -166,31 +172,46 @@ class Simulation:
         kind of run records is the callbacks, checks and writers it attaches (:meth:`_callbacks`,
         :meth:`_after_advance`, :meth:`_run_summary`, :meth:`_write_results`).  ``live``: a
         :class:`landsurge.runs.live.LiveView`, updated at each output time and closed at the end; its own time
-        is reported as live_time_s."""
+        is reported as live_time_s.
+
+        Timing: run_time_s is the time of the advances (the SPH steps, and with a slide its coupling);
+        loop_wall_time_s the whole loop's wall time (advances, checks, outputs, progress bar), and
+        time_breakdown_s the seconds of each stage, set-up and result files included (:mod:`landsurge.runs.timing`).
+        Threads: the run's share of the usable CPUs among the landsurge runs on the machine, or --threads
+        (:mod:`landsurge.runs.threads`)."""
+        with ThreadShare() as share:
+            return self._run(out_dir, progress, snapshots, live, share)
+
+    def _run(self, out_dir, progress, snapshots, live, share) -> RunResult:
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         scene = self.scene
         s = self.solver
+        clock = self.clock
         compile_time = s.compile()
+        clock.add("compilation", compile_time)
         t_end = scene.time.t_end_s
         self.live = live
+        self.stop_requested = False
         self._start_records()
         callbacks = self._callbacks(out_dir, snapshots)
         bar = _progress_bar(t_end, scene.output.progress if progress is None else progress, scene.name)
         e0 = self.energy()
         status = "ok"
         run_time = 0.0
+        loop_start = time.perf_counter()
         try:
             while True:
-                for schedule, callback in callbacks:
+                for schedule, callback, name in callbacks:
                     while schedule.due(s.time_s):
-                        callback(schedule.next_time)
+                        with clock.stage(name):
+                            callback(schedule.next_time)
                         schedule.passed()
                         if not schedule.catch_up:
                             break
-                if s.time_s >= t_end - TIME_EPS_S or s.status_code != L.STATUS_RUNNING:
+                if s.time_s >= t_end - TIME_EPS_S or s.status_code != L.STATUS_RUNNING or self.stop_requested:
                     break
-                t_next = min([schedule.next_time for schedule, _ in callbacks] + [t_end])
+                t_next = min([schedule.next_time for schedule, _, _ in callbacks] + [t_end])
                 start = time.perf_counter()
                 taken = self._advance(t_next)
                 run_time += time.perf_counter() - start
@@ -198,7 +219,9 @@ class Simulation:
                     if s.status_code == L.STATUS_RUNNING:
                         break
                     continue  # a check stopped the solver: record the state it stopped in, then end
-                self._after_advance()
+                with clock.stage("checks"):
+                    self._after_advance()
+                share.update()
                 if bar is not None and (not self.steps_one_at_a_time or s.n_steps % 50 == 0):
                     bar.update(s.time_s - bar.n)
                     bar.set_postfix_str(f"step {s.n_steps} dt {s.dt_s:.2e}s "
@@ -210,19 +233,25 @@ class Simulation:
         finally:
             if bar is not None:
                 bar.close()
+            loop_wall = time.perf_counter() - loop_start
+        self._account_advances(run_time)
         status = divergence_status(s) or status
         if live is not None:
             live.close(self, self.columns)
         energy = np.asarray(self.energy_series)
         summary = self._summary(status, run_time, compile_time, energy, e0)
         summary.update(self._run_summary())
+        summary.update(share.summary())
         if live is not None:
             summary["live_time_s"] = live.render_time_s
-        arrays = {name: np.asarray(v, dtype=float) for name, v in self.columns.items()}
-        write_timeseries(out_dir, arrays)
-        write_timeseries(out_dir, {k: np.asarray(v, dtype=float) for k, v in self.diagnostics.items()},
-                         stem="diagnostics")
-        self._write_results(out_dir)
+        with clock.stage("result files"):
+            arrays = {name: np.asarray(v, dtype=float) for name, v in self.columns.items()}
+            write_timeseries(out_dir, arrays)
+            write_timeseries(out_dir, {k: np.asarray(v, dtype=float) for k, v in self.diagnostics.items()},
+                             stem="diagnostics")
+            self._write_results(out_dir)
+        summary["loop_wall_time_s"] = loop_wall
+        summary["time_breakdown_s"] = clock.as_dict()
         write_summary_json(out_dir / "summary.json", summary)
         return RunResult(out_dir=out_dir, summary=summary, columns=arrays)
 
@@ -235,12 +264,13 @@ class Simulation:
         self.diagnostics = {name: [] for name in DIAGNOSTIC_COLUMNS}
 
     def _callbacks(self, out_dir, snapshots) -> list:
-        """(schedule, callback(t_nominal)) pairs, run in this order whenever due: the outputs, then the VTK
-        snapshots."""
-        out = [(TimeInterval(self.scene.time.output_interval_s), self._record_output)]
+        """(schedule, callback(t_nominal), stage name) triples, run in this order whenever due: the outputs, then
+        the VTK snapshots."""
+        out = [(TimeInterval(self.scene.time.output_interval_s), self._record_output, "outputs")]
         vtk = self._vtk_writer(out_dir, snapshots)
         if vtk is not None:
-            out.append((TimeInterval(self.scene.output.snapshot_interval_s), lambda _t: self._snapshot(vtk)))
+            out.append((TimeInterval(self.scene.output.snapshot_interval_s), lambda _t: self._snapshot(vtk),
+                        "VTK snapshots"))
         return out
 
     def _vtk_writer(self, out_dir, snapshots):
@@ -256,6 +286,10 @@ class Simulation:
 
     def _after_advance(self) -> None:
         """Checks after each advance (none in a tank)."""
+
+    def _account_advances(self, run_time: float) -> None:
+        """The advances' time in the clock: all of it SPH steps in a tank."""
+        self.clock.add("SPH steps", run_time, self.solver.n_steps)
 
     def _run_summary(self) -> dict:
         """Summary keys beyond the water solver's own (none in a tank)."""
@@ -336,6 +370,9 @@ class Simulation:
             "dt_min_s": float(s.scalars[S_DT_MIN]),
             "dt_max_s": float(s.scalars[S_DT_MAX_SEEN]),
             "dt_capped_steps": int(s.scalars[S_DT_CAPPED_STEPS]),
+            "stop": self.scene.time.stop,
+            "stop_reason": f"t_end_s = {self.scene.time.t_end_s:g} s" if s.time_s >= self.scene.time.t_end_s - TIME_EPS_S
+            else f"stopped at t = {s.time_s:.4g} s: {status}",
             "neighbour_list_builds": s.list_builds,
             "water_depth_over_dx": self.scene.water_depth_m / self.dx,
             "preset": self.scene.preset,

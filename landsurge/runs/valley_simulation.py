@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial import cKDTree
 
+from landsurge.runs.answer import AnswerWatch
 from landsurge.runs.coupling import CoupledLandslide
 from landsurge.output.files import atomic_path, atomic_write_text, write_timeseries
 from landsurge.scenes.schema import Scene
@@ -106,6 +107,7 @@ class ValleySimulation(Simulation):
         self.scene = scene
         self.model = CoupledLandslide(scene)
         m = self.model
+        self.clock = m.clock
         self.dx, self.c0, self.h = m.dx, m.c0, m.h
         self.particles, self.params, self.options, self.solver = m.particles, m.params, m.options, m.solver
         self.n_fluid = self.particles.n_fluid
@@ -271,7 +273,13 @@ class ValleySimulation(Simulation):
         self.energy_series = []
         self.diagnostics = {name: [] for name in DIAGNOSTIC_COLUMNS}
         self.slide_rows = [] if m.body is not None else None
+        self.diagnostics["wave_energy_J_per_m"] = []
         self.surface_rows = []
+        self._open_bins = self._open_water_bins()
+        t = scene.time
+        self.answer = AnswerWatch(energy_fraction=t.stop_energy_fraction, recede_fraction=t.stop_runup_recede_fraction,
+                                  spacing_m=self.particles.spacing, has_slide=m.body is not None,
+                                  far_bank=self.far_crest is not None) if t.stop == "answer_known" else None
         self.envelope = np.full(self.nbins, -np.inf)
         self.envelope_t = np.full(self.nbins, np.nan)
         self.frames = _FrameRecorder(self.solver, self.particles.spacing) if scene.output.animation_frames > 0 \
@@ -287,17 +295,19 @@ class ValleySimulation(Simulation):
         slide's row), the animation frames, the VTK snapshots, the snapshots at the scene's named times."""
         scene = self.scene
         t_end = scene.time.t_end_s
-        out = [(TimeInterval(scene.time.output_interval_s), self._record_output)]
+        out = [(TimeInterval(scene.time.output_interval_s), self._record_output, "outputs")]
         if self.frames is not None:
-            out.append((TimeInterval(t_end / max(scene.output.animation_frames, 1)), lambda _t: self.frames.add()))
+            out.append((TimeInterval(t_end / max(scene.output.animation_frames, 1)), lambda _t: self.frames.add(),
+                        "animation frames"))
         vtk = self._vtk_writer(out_dir, snapshots)
         if vtk is not None:
-            out.append((TimeInterval(scene.output.snapshot_interval_s), lambda _t: self._snapshot(vtk)))
+            out.append((TimeInterval(scene.output.snapshot_interval_s), lambda _t: self._snapshot(vtk),
+                        "VTK snapshots"))
         snap_times = [t for t in scene.output.snapshot_times_s if 0.0 <= t <= t_end]
         if snap_times:
             snap_dir = out_dir / "snapshots"
             snap_dir.mkdir(exist_ok=True)
-            out.append((SpecifiedTimes(snap_times), lambda t: self._snapshot_npz(snap_dir, t)))
+            out.append((SpecifiedTimes(snap_times), lambda t: self._snapshot_npz(snap_dir, t), "npz snapshots"))
         return out
 
     def _advance(self, t_next: float) -> int:
@@ -306,6 +316,16 @@ class ValleySimulation(Simulation):
         if self.model.body is None:
             return super()._advance(t_next)
         return 1 if self.model.step() > 0.0 else 0
+
+    def _account_advances(self, run_time: float) -> None:
+        """The advances' time in the clock: with a slide, the compiled SPH steps and the rest of each coupled step
+        (placing the slide, the water's force on it, its equation of motion)."""
+        n = self.solver.n_steps
+        if self.model.body is None:
+            self.clock.add("SPH steps", run_time, n)
+            return
+        self.clock.add("SPH steps", self.model.sph_time_s, n)
+        self.clock.add("slide coupling", run_time - self.model.sph_time_s, n)
 
     def _after_advance(self) -> None:
         """The leak checks after each advance (each step with a slide, each output without): water below the
@@ -321,6 +341,8 @@ class ValleySimulation(Simulation):
     def _run_summary(self) -> dict:
         m, track = self.model, self.track
         out = {"solver": m.solver_config.model_dump(mode="json")}
+        if self.answer is not None:
+            out.update(self.answer.summary(self.scene.time.t_end_s, self.solver.time_s))
         out.update(self._wave_summary(self.columns, self.envelope, self.envelope_t))
         out["fluid_particles_below_ground"] = track["below"]
         out["first_time_fluid_below_ground_s"] = track["first_below"]
@@ -386,9 +408,50 @@ class ValleySimulation(Simulation):
         energy = self.energy()
         energy_series.append(energy)
         self._append_diagnostics(diagnostics, energy)
+        wave_energy = self.wave_energy(x, top)
+        diagnostics["wave_energy_J_per_m"].append(wave_energy)
         if slide_rows is not None:
             slide_rows.append(self.slide_row())
+        if self.answer is not None:
+            self._watch_answer(wave_energy, values["runup_m"])
         return top
+
+    def _open_water_bins(self):
+        """The x bins of the open water, where the wave amplitude is measured (see _wave_summary)."""
+        ok = self.level - self.ground_z(self.bin_x) >= WAVE_MIN_DEPTH_FRACTION * self.scene.water_depth_m
+        end = self.scene.valley.absorbing_end
+        if end is not None:
+            ok &= self.bin_x < end.damping_start_x_m
+        return ok
+
+    def wave_energy(self, x, top) -> float:
+        """The waves' energy in the open water (J per metre width): the kinetic energy of the water particles
+        over its bins and the surface's potential energy 1/2 rho g sum eta^2 dx over them (eta from the surface
+        profile ``top``; water at rest has neither)."""
+        s = self.solver
+        sp = self.particles.spacing
+        f = s.kind == L.FLUID
+        b = np.floor((x - self.x0) / sp).astype(np.int64)
+        inside = (b >= 0) & (b < self.nbins)
+        mine = np.zeros(x.size, dtype=bool)
+        mine[inside] = self._open_bins[b[inside]]
+        vx, vy, mass = s.fields[L.F_VX, f], s.fields[L.F_VY, f], s.fields[L.F_MASS, f]
+        kinetic = 0.5 * float(np.sum(mass[mine] * (vx[mine] ** 2 + vy[mine] ** 2)))
+        eta = top[self._open_bins] + 0.5 * sp - self.level
+        eta = eta[np.isfinite(eta)]
+        potential = 0.5 * self.scene.water.density_kgm3 * self.scene.gravity_mps2 * float(np.sum(eta * eta)) * sp
+        return kinetic + potential
+
+    def _watch_answer(self, wave_energy, runup_m) -> None:
+        """time.stop: answer_known: ask the loop to stop at the first output where the answer is known."""
+        m, track = self.model, self.track
+        slide = {}
+        if m.body is not None:
+            slide = dict(slide_speed=abs(m.dynamics.speed_mps), slide_max_speed=track["max_speed"],
+                         slide_at_end=m.stopped_at_profile_end, slide_in_water=self._slide_touches_water(),
+                         slide_has_entered=track["impact_time"] is not None)
+        if self.answer.update(self.solver.time_s, wave_energy=wave_energy, runup_m=runup_m, **slide):
+            self.stop_requested = True
 
     def _write_surface(self, out_dir, times, rows):
         """surface.npz (time_s, x_m, z_m[t, x], level_m) and surface.csv (time_s, then one column per x bin):

@@ -33,6 +33,9 @@ def check_geometry(scene: Scene, source: str) -> None:
     if scene.time.output_interval_s > scene.time.t_end_s:
         raise SceneError(f"{source}: field time.output_interval_s: {scene.time.output_interval_s} s exceeds "
                          f"time.t_end_s = {scene.time.t_end_s} s (allowed 0 < output_interval_s <= t_end_s)")
+    if scene.time.stop != "t_end":
+        raise SceneError(f"{source}: field time.stop: {scene.time.stop!r} is for valley scenes (a slide's wave and "
+                         f"its run-up); a tank scene runs to time.t_end_s (allowed: t_end)")
     names = set()
     for k, probe in enumerate(scene.probes):
         if probe.name in names:

@@ -318,8 +318,19 @@ class ResolutionConfig(Strict):
 
 
 class TimeConfig(Strict):
-    t_end_s: float = Field(gt=0.0, le=1.0e5)
+    t_end_s: float = Field(gt=0.0, le=1.0e5, description=(
+        "end time; with stop: answer_known the longest the run may take"))
     output_interval_s: float = Field(0.005, gt=0.0, le=100.0, description="probe and energy sampling interval")
+    stop: Literal["t_end", "answer_known"] = Field("t_end", description=(
+        "t_end: run to t_end_s; answer_known (valley scenes): stop once the slide has come to rest or left the "
+        "water, the run-up on the far bank has passed its maximum and receded, and the wave energy in the open "
+        "water has fallen below stop_energy_fraction of its peak (t_end_s caps the run)"))
+    stop_energy_fraction: float = Field(0.25, gt=0.0, lt=1.0, description=(
+        "answer_known: the wave energy in the open water (kinetic plus the surface's potential energy) must have "
+        "fallen below this fraction of its peak (a later wave then has at most about its square root of the "
+        "highest wave's amplitude)"))
+    stop_runup_recede_fraction: float = Field(0.5, gt=0.0, le=1.0, description=(
+        "answer_known: the run-up must have fallen this fraction of its maximum below it"))
 
 
 class ProbeConfig(Strict):

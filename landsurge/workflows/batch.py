@@ -298,10 +298,10 @@ def memory_limited_workers(scenes, n_workers: int, available: Optional[float] = 
 
 
 def available_cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
+    """The CPUs this process may use: affinity mask and cgroup quota (landsurge.runs.threads.usable_cpus)."""
+    from landsurge.runs.threads import usable_cpus
+
+    return usable_cpus()
 
 
 def _set_numba_threads(requested: Optional[int]) -> int:
@@ -341,7 +341,7 @@ def _clear_case_dir(out: Path) -> None:
 
 def run_case(scene: dict, out_dir: str, *, case_id: Optional[str] = None, progress=False,
              numba_threads: Optional[int] = None, plots: bool = True, snapshots: bool = True,
-             case_inputs: Optional[dict] = None) -> dict:
+             case_inputs: Optional[dict] = None, animation: bool = True) -> dict:
     """Run one case in a worker: plain data in (the resolved scene as a dict, the case folder), a plain dict
     out.  Never raises: an exception becomes status ``"error: ..."`` with its traceback in error.txt.
     ``case_inputs`` (:meth:`Case.inputs_record`) is written to the folder as CASE_INPUTS_FILE before the run,
@@ -358,14 +358,23 @@ def run_case(scene: dict, out_dir: str, *, case_id: Optional[str] = None, progre
         _clear_case_dir(out)
         if case_inputs is not None:
             write_summary_json(out / CASE_INPUTS_FILE, case_inputs)
+        from landsurge.runs.threads import THREADS_ENV
+
+        # threads the batch fixed (--threads) hold for the whole run; otherwise the run takes its share of the
+        # cores among the landsurge runs on the machine (landsurge.runs.threads)
+        if numba_threads is not None:
+            os.environ[THREADS_ENV] = str(int(numba_threads))
+        else:
+            os.environ.pop(THREADS_ENV, None)
         result["numba_threads"] = _set_numba_threads(numba_threads)
         from landsurge.workflows.runner import run_scene
         from landsurge.scenes.schema import Scene
 
         model = Scene.model_validate(scene)
-        run = run_scene(model, out, progress=progress, snapshots=snapshots, plots=plots)
+        run = run_scene(model, out, progress=progress, snapshots=snapshots, plots=plots, animation=animation)
         result["summary"] = to_json_safe(run.summary)
         result["status"] = str(run.summary.get("status"))
+        result["numba_threads"] = run.summary.get("threads", result["numba_threads"])
     except KeyboardInterrupt:
         result["status"] = "interrupted"
     except Exception as err:  # noqa: BLE001 - the worker reports, never raises
@@ -603,10 +612,15 @@ def default_batch_dir(table_path) -> Path:
 
 def run_batch(table_path, out_dir=None, *, workers: Optional[int] = None, scheduler: Optional[str] = None,
               progress: bool = True, plots: bool = True, snapshots: bool = True, force: bool = False,
-              worker: Callable = run_case, echo: Callable[[str], None] = print) -> BatchResult:
+              worker: Callable = run_case, echo: Callable[[str], None] = print,
+              threads: Optional[int] = None, animation: bool = True) -> BatchResult:
     """Run every case of a table; see the module docstring.  Raises :class:`TableError` for table-level
     problems (nothing runs).  ``worker`` is the module-level function each case runs in (default
-    :func:`run_case`)."""
+    :func:`run_case`).  ``threads``: numba threads of each case (default: each run's share of the cores
+    among the landsurge runs on the machine); local workers times threads above the usable cores are
+    corrected, with a warning, because oversubscribed parallel loops slow each other far more than the
+    sharing explains (landsurge.runs.threads).  ``animation``: False leaves each case's particle animation out of
+    its report (the case's frames.npz stays, and ``landsurge report DIR`` makes it)."""
     table_path = Path(table_path)
     table = read_case_table(table_path)
     out_dir = Path(out_dir) if out_dir is not None else default_batch_dir(table_path)
@@ -655,15 +669,26 @@ def run_batch(table_path, out_dir=None, *, workers: Optional[int] = None, schedu
             raise TableError(f"--scheduler {scheduler}: cannot connect to the Dask scheduler: {err}") from None
         total = sum(int(w.get("nthreads", 1)) for w in client.scheduler_info().get("workers", {}).values())
         n_workers = max(1, min(workers or total or 1, max(1, len(to_run))))
-        threads = None  # each Dask worker shares its own cores between the tasks it runs at once
-        where = f"the Dask cluster at {scheduler} ({total} worker threads), numba threads = cores per task"
+        # each Dask worker shares its own cores between the tasks it runs at once, unless --threads fixes them
+        where = (f"the Dask cluster at {scheduler} ({total} worker threads), numba threads = "
+                 + (f"{threads}" if threads is not None else "cores per task"))
     else:
+        if workers and workers > cores:
+            echo(f"warning: --workers {workers} exceeds the {cores} usable CPU core(s) of this machine: more cases "
+                 f"at once than cores slow each other far more than the sharing explains; running {cores} at once")
+            workers = cores
         n_workers = max(1, min(workers or cores, max(1, len(to_run))))
         n_workers, memory_note = memory_limited_workers([c.scene for c in to_run], n_workers)
         if memory_note:
             echo(memory_note)
-        threads = max(1, cores // n_workers)
-        where = f"{n_workers} local worker process(es) x {threads} numba thread(s) ({cores} cores)"
+        if threads is not None and n_workers * threads > cores:
+            fair = max(1, cores // n_workers)
+            echo(f"warning: {n_workers} worker(s) x --threads {threads} exceeds the {cores} usable CPU core(s); "
+                 f"running {fair} thread(s) per worker")
+            threads = fair
+        shown = threads if threads is not None else max(1, cores // n_workers)
+        where = (f"{n_workers} local worker process(es) x {shown} numba thread(s) ({cores} cores"
+                 + (")" if threads is not None else "; each run's share of the cores among the landsurge runs here)"))
 
     batch_info = {
         "table": str(table_path.resolve()),
@@ -681,7 +706,8 @@ def run_batch(table_path, out_dir=None, *, workers: Optional[int] = None, schedu
         "finished": None,
         "workers": n_workers,
         "workers_limited_by_memory": memory_note,
-        "numba_threads": threads,
+        "numba_threads": threads if threads is not None else (max(1, cores // n_workers) if not scheduler else None),
+        "numba_threads_fixed": threads is not None,
         "scheduler": scheduler,
         "wall_time_s": None,
         "skipped": skipped,
@@ -740,6 +766,8 @@ def run_batch(table_path, out_dir=None, *, workers: Optional[int] = None, schedu
                 case_inputs=to_json_safe(c.inputs_record(table_path.resolve())))
             for c in sorted(to_run, key=lambda c: -estimated_cost(c.scene))]
     options = {"numba_threads": threads, "plots": plots, "snapshots": snapshots}
+    if not animation:  # only when asked, so that a worker function without the option still runs
+        options["animation"] = False
     try:
         if jobs:
             postfix()
@@ -774,7 +802,8 @@ def run_batch(table_path, out_dir=None, *, workers: Optional[int] = None, schedu
     ordered = [rows[k] for k in order if k in rows]
     n_failed = sum(r["status"] != "ok" for r in ordered) + (len(order) - len(ordered))
     result = BatchResult(out_dir=out_dir, rows=ordered, n_skipped=skipped, n_run=state["done"],
-                         n_invalid=batch_info["invalid"], n_failed=n_failed, workers=n_workers, numba_threads=threads,
+                         n_invalid=batch_info["invalid"], n_failed=n_failed, workers=n_workers,
+                         numba_threads=batch_info["numba_threads"],
                          interrupted=interrupted)
     if plots and ordered:
         _batch_report(out_dir, echo)

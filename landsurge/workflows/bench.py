@@ -187,3 +187,164 @@ def bench_render(n=100_000, repeats=3) -> dict:
         render.append(t2 - t1)
     return {"n_particles": int(fluid.sum()), "n_wall_particles": int((~fluid).sum()), "n_lines": len(lines),
             "extract_s": min(extract), "render_s": min(render), "total_s": min(extract) + min(render)}
+
+
+# the README's main job, which `bench --answer` times end to end
+MAIN_JOB_STUDY = "reservoir_landslide"
+
+
+def _answer_child(scene_file: str, out_dir: str, result_json: str, compile_only: bool, overrides=()) -> None:
+    """The main job in a fresh process (the one `landsurge run` would be): start-up (imports, scene), the run
+    with its clock, the plots, the report and the animation; the stages' seconds go to ``result_json``.
+    ``compile_only``: set-up and compilation, nothing else (the cold-cache figure)."""
+    entered = time.time()
+    start = time.perf_counter()
+    import json
+    from pathlib import Path
+
+    from landsurge.runs.timing import StageClock
+    from landsurge.workflows.runner import run_scene
+
+    scene = load_scene(Path(scene_file), ["output.progress=false", *overrides])
+    clock = StageClock()
+    clock.add("scene", time.perf_counter() - start)
+    summary = {}
+    if compile_only:
+        from landsurge.runs.valley_simulation import ValleySimulation
+
+        sim = ValleySimulation(scene)
+        clock.merge(sim.clock)
+        clock.add("compilation", sim.solver.compile())
+    else:
+        summary = run_scene(scene, Path(out_dir), progress=False, clock=clock).summary
+    Path(result_json).write_text(json.dumps({
+        "entered_epoch_s": entered, "seconds": clock.seconds, "calls": clock.calls,
+        "summary": {k: summary.get(k) for k in ("status", "n_fluid_particles", "n_wall_particles", "n_steps",
+                                                "simulated_time_s", "run_time_s", "loop_wall_time_s",
+                                                "particle_steps_per_s", "threads", "runup_status", "stop_reason",
+                                                "max_runup_m", "time_of_max_runup_s")}}))
+
+
+def answer_breakdown(study: str = MAIN_JOB_STUDY, *, cold: bool = True, out_dir=None, overrides=()) -> dict:
+    """Where the time of an answer goes: the README's main job (``landsurge run studies/<study>.yaml``) end to
+    end, in a fresh process with its own compilation cache, split into its stages (runs.timing).  With
+    ``cold``, first a process with an empty cache compiles the time loop (the first run on a machine), then the
+    timed job loads it from the cache; without, the job's compilation is whatever the cache gives.  Returns
+    {"table": DataFrame of stage, seconds, share, calls; "wall_s", "cold_compile_s", "summary"}.  ``overrides``:
+    scene assignments (key=value), for a shorter job."""
+    import json
+    import os
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    scene_file = str(study_path(study))
+    with tempfile.TemporaryDirectory(prefix="landsurge_answer_") as tmp:
+        env = dict(os.environ)
+        if cold:  # an empty cache of its own, filled by the first process, loaded by the timed one
+            env["NUMBA_CACHE_DIR"] = str(Path(tmp) / "numba_cache")
+        out = str(Path(out_dir) if out_dir is not None else Path(tmp) / "run")
+        cold_s = None
+
+        def child(compile_only):
+            result = str(Path(tmp) / f"stages_{int(compile_only)}.json")
+            code = (f"from landsurge.workflows.bench import _answer_child; "
+                    f"_answer_child({scene_file!r}, {out!r}, {result!r}, {compile_only!r}, {list(overrides)!r})")
+            spawned = time.time()
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], env=env, check=True)
+            wall = time.perf_counter() - t0
+            data = json.loads(Path(result).read_text())
+            data["start_up_s"] = data["entered_epoch_s"] - spawned
+            return wall, data
+
+        if cold:
+            _, first = child(True)
+            cold_s = first["seconds"].get("compilation")
+        wall, data = child(False)
+    seconds = {"start-up (interpreter, imports)": data["start_up_s"], **data["seconds"]}
+    calls = {"start-up (interpreter, imports)": 1, **data["calls"]}
+    seconds["exit"] = max(wall - sum(seconds.values()), 0.0)
+    calls["exit"] = 1
+    rows = [{"stage": name, "seconds": s, "share": s / wall, "calls": calls.get(name, 0)}
+            for name, s in seconds.items()]
+    rows.append({"stage": "end to end", "seconds": wall, "share": 1.0, "calls": 1})
+    return {"table": pd.DataFrame(rows), "wall_s": wall, "cold_compile_s": cold_s, "summary": data["summary"]}
+
+
+# the case `bench --fairness` runs alone and two at once: the reservoir landslide at draft spacing
+FAIRNESS_STUDY = "reservoir_landslide"
+FAIRNESS_OVERRIDES = ("resolution.fidelity=draft",)
+
+
+def _fairness_child(scene_file: str, overrides: list, out_dir: str, result_json: str) -> None:
+    """One run of the fairness benchmark (no plots, snapshots or report): its loop's wall time and threads."""
+    import json
+    from pathlib import Path
+
+    from landsurge.workflows.runner import run_scene
+
+    scene = load_scene(Path(scene_file), ["output.progress=false", *overrides])
+    start = time.perf_counter()
+    s = run_scene(scene, Path(out_dir), progress=False, snapshots=False, plots=False).summary
+    Path(result_json).write_text(json.dumps({"wall_s": time.perf_counter() - start, "status": s.get("status"),
+                                             "loop_wall_time_s": s.get("loop_wall_time_s"),
+                                             "threads_min": s.get("threads_min"), "threads_max": s.get("threads_max"),
+                                             "concurrent_runs_max": s.get("concurrent_runs_max")}))
+
+
+def fairness_benchmark(study: str = FAIRNESS_STUDY, overrides=FAIRNESS_OVERRIDES, *,
+                       modes=("shared", "oversubscribed")) -> pd.DataFrame:
+    """Two runs started together against one alone, in separate processes (compiled code from the cache, warmed
+    by a first run): the loop's wall time of each, and its ratio to the run alone.  Modes: ``shared`` (the
+    default: each run takes its share of the cores among the landsurge runs, landsurge.runs.threads),
+    ``oversubscribed`` (each fixed at all the usable cores, as every run did before the sharing) and
+    ``passive`` (oversubscribed, with OpenMP's waiting threads sleeping instead of spinning:
+    OMP_WAIT_POLICY=PASSIVE).  Fair means two at once take at most 2.3 times the time alone."""
+    import json
+    import os
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    from landsurge.runs.threads import THREADS_ENV, usable_cpus
+
+    scene_file = str(study_path(study))
+    cores = usable_cpus()
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="landsurge_fairness_") as tmp:
+        def start(tag, env):
+            result = str(Path(tmp) / f"{tag}.json")
+            code = (f"from landsurge.workflows.bench import _fairness_child; "
+                    f"_fairness_child({scene_file!r}, {list(overrides)!r}, {str(Path(tmp) / tag)!r}, {result!r})")
+            return subprocess.Popen([sys.executable, "-c", code], env=env), result
+
+        def finish(procs):
+            out = []
+            for proc, result in procs:
+                if proc.wait() != 0:
+                    raise RuntimeError(f"a fairness run failed (exit code {proc.returncode})")
+                out.append(json.loads(Path(result).read_text()))
+            return out
+
+        base = dict(os.environ)
+        base.pop(THREADS_ENV, None)
+        base["LANDSURGE_ACTIVE_RUNS_DIR"] = str(Path(tmp) / "active")  # these runs share with each other only
+        finish([start("warm", base)])  # compiles into the cache, so that every timed run loads it
+        alone = finish([start("alone", base)])[0]
+        rows.append({"mode": "alone", "run": 1, "loop_wall_s": alone["loop_wall_time_s"], "ratio_to_alone": 1.0,
+                     "threads": f"{alone['threads_min']}-{alone['threads_max']}", "status": alone["status"]})
+        for mode in modes:
+            env = dict(base)
+            if mode in ("oversubscribed", "passive"):
+                env[THREADS_ENV] = str(cores)
+            if mode == "passive":
+                env["OMP_WAIT_POLICY"] = "PASSIVE"
+            pair = finish([start(f"{mode}_a", env), start(f"{mode}_b", env)])
+            for k, r in enumerate(pair, 1):
+                rows.append({"mode": mode, "run": k, "loop_wall_s": r["loop_wall_time_s"],
+                             "ratio_to_alone": r["loop_wall_time_s"] / alone["loop_wall_time_s"],
+                             "threads": f"{r['threads_min']}-{r['threads_max']}", "status": r["status"]})
+    return pd.DataFrame(rows)

@@ -8,15 +8,20 @@ from pathlib import Path
 from landsurge.output.files import atomic_write_text, to_json_safe
 from landsurge.scenes.schema import Scene
 from landsurge.runs.simulation import RunResult, Simulation
+from landsurge.runs.timing import StageClock, stage
 
 
 def default_out_dir(scene: Scene) -> Path:
     return Path("reports") / scene.name
 
 
-def run_scene(scene: Scene, out_dir=None, *, progress=None, snapshots=True, plots=True, live=None) -> RunResult:
+def run_scene(scene: Scene, out_dir=None, *, progress=None, snapshots=True, plots=True, live=None,
+              clock: StageClock | None = None, animation: bool = True) -> RunResult:
     """Build, run and plot a scene; the resolved scene is written first, so results are always traceable.
-    ``live``: a :class:`landsurge.runs.live.LiveView` to watch it."""
+    ``live``: a :class:`landsurge.runs.live.LiveView` to watch it.  ``clock``: a
+    :class:`landsurge.runs.timing.StageClock` that receives the wall time of every stage, the run's own (set-up,
+    compilation, steps, checks, outputs, result files) and the screening, plots, report and animation.
+    ``animation``: False builds the report without the particle animation (``landsurge report DIR`` makes it)."""
     out_dir = Path(out_dir) if out_dir is not None else default_out_dir(scene)
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / "scene.json", json.dumps(scene.model_dump(mode="json"), indent=2))
@@ -27,40 +32,51 @@ def run_scene(scene: Scene, out_dir=None, *, progress=None, snapshots=True, plot
 
         pre_run = []
         if scene.slide is not None:
-            bank = far_bank_warning(scene, write_screening(scene, out_dir))
+            with stage(clock, "screening"):
+                bank = far_bank_warning(scene, write_screening(scene, out_dir))
             if bank:
                 print(f"warning: {bank}", file=sys.stderr)
                 pre_run.append(bank)
-
-        result = ValleySimulation(scene).run(out_dir, progress=progress, snapshots=snapshots, live=live)
+        simulation = ValleySimulation(scene)
+        result = simulation.run(out_dir, progress=progress, snapshots=snapshots, live=live)
         result.summary["pre_run_warnings"] = pre_run
+    else:
+        simulation = Simulation(scene)
+        result = simulation.run(out_dir, progress=progress, snapshots=snapshots, live=live)
+    if clock is not None:
+        clock.merge(simulation.clock)
+    with stage(clock, "summary"):
         annotate_resolution(scene, out_dir, result.summary)
-        if plots:
-            from landsurge.reports.landslide_plots import plot_valley_results
-
-            plot_valley_results(out_dir)
-            _report(out_dir)
-        return result
-    result = Simulation(scene).run(out_dir, progress=progress, snapshots=snapshots, live=live)
-    annotate_resolution(scene, out_dir, result.summary)
     if plots:
-        from landsurge.reports.probe_plots import plot_probes
+        with stage(clock, "plots"):
+            if scene.valley is not None:
+                from landsurge.reports.landslide_plots import plot_valley_results
 
-        plot_probes(out_dir)
-        _report(out_dir)
+                plot_valley_results(out_dir)
+            else:
+                from landsurge.reports.probe_plots import plot_probes
+
+                plot_probes(out_dir)
+        _report(out_dir, clock, animation=animation)
     return result
 
 
-def _report(out_dir) -> None:
+def _report(out_dir, clock: StageClock | None = None, animation: bool = True) -> None:
     """report.pdf of a finished run; a report that cannot be built never loses the run's results: the
-    reason goes to report_error.txt and stderr, and `landsurge report DIR` retries."""
+    reason goes to report_error.txt and stderr, and `landsurge report DIR` retries.  With a clock: its
+    "animation" and "report" stages."""
     import sys
+    import time
     import traceback
 
     from landsurge.reports.case import build_case_report
 
+    start = time.perf_counter()
+    before = clock.seconds.get("animation", 0.0) if clock is not None else 0.0
     try:
-        build_case_report(out_dir)
+        build_case_report(out_dir, clock=clock, animation=animation)
+        if clock is not None:
+            clock.add("report", time.perf_counter() - start - (clock.seconds.get("animation", 0.0) - before))
         (Path(out_dir) / "report_error.txt").unlink(missing_ok=True)
     except Exception as err:
         atomic_write_text(Path(out_dir) / "report_error.txt", traceback.format_exc())
@@ -121,7 +137,7 @@ def annotate_resolution(scene: Scene, out_dir, summary: dict) -> dict:
     depth, thickness = scene_lengths(scene)
     dx = scene.resolution.dx_m
     level = level_of(depth, thickness, dx)
-    summary["threads"] = numba.get_num_threads()
+    summary.setdefault("threads", numba.get_num_threads())  # a run reports the threads it ran with
     summary["fidelity"] = scene.resolution.fidelity or preset_for_level(level)
     summary["resolution_level"] = level
     summary["water_depth_over_dx"] = depth / dx
