@@ -118,6 +118,9 @@ def test_active_runs_count_live_processes_only(tmp_path):
         other.wait()
     assert runs.count() == 1  # the ended process's file is dropped
     assert not (tmp_path / str(other.pid)).exists()
+    # a file whose pid now belongs to another process (a different start time) is stale
+    (tmp_path / "1").write_text("-1")  # pid 1 exists, and no process starts at tick -1
+    assert runs.count() == 1 and not (tmp_path / "1").exists()
     runs.unregister()
     assert not any(tmp_path.iterdir())
 

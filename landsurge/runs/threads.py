@@ -116,9 +116,20 @@ def requested_threads() -> int | None:
     return n
 
 
+def _start_time(pid: int) -> str | None:
+    """The process's start time in clock ticks since boot (/proc/PID/stat, field 22), or None where /proc is not
+    readable: with the pid it names one process, also after the pid is reused."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    return stat[stat.rindex(")") + 2:].split()[19]
+
+
 class ActiveRuns:
-    """The landsurge runs going on on this machine: one empty file per running process, named by its pid, in a
-    folder of this user's; files of processes that have ended are not counted (and are removed)."""
+    """The landsurge runs going on on this machine: one file per running process, named by its pid and holding
+    its start time, in a folder of this user's; files of processes that have ended (or whose pid another process
+    now has) are not counted, and are removed."""
 
     def __init__(self, folder: Path | None = None):
         default = Path(tempfile.gettempdir()) / f"landsurge-active-runs-{os.getuid() if hasattr(os, 'getuid') else 0}"
@@ -129,7 +140,7 @@ class ActiveRuns:
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
             self.mine = self.folder / str(os.getpid())
-            self.mine.touch()
+            self.mine.write_text(_start_time(os.getpid()) or "")
         except OSError:
             self.mine = None  # a read-only temporary folder: the run counts itself alone
 
@@ -153,7 +164,7 @@ class ActiveRuns:
                 pid = int(entry.name)
             except ValueError:
                 continue
-            if pid == os.getpid() or _alive(pid):
+            if pid == os.getpid() or _alive(pid, entry):
                 n += 1
             else:
                 try:
@@ -163,15 +174,25 @@ class ActiveRuns:
         return n if self.mine is not None else n + 1  # unregistered: itself besides the others
 
 
-def _alive(pid: int) -> bool:
+def _alive(pid: int, entry: Path | None = None) -> bool:
+    """Whether the process that wrote ``entry`` still runs: its pid exists and, where both are known, has the
+    start time the file holds."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:
-        return True
+        pass
     except OSError:
         return False
+    if entry is not None:
+        try:
+            recorded = entry.read_text().strip()
+        except OSError:
+            recorded = ""
+        now = _start_time(pid)
+        if recorded and now is not None and recorded != now:
+            return False
     return True
 
 

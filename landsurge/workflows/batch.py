@@ -56,7 +56,8 @@ RUN_COLUMNS = ["status", "scene_hash", "n_fluid_particles", "dx_m", "run_time_s"
 RESULT_COLUMNS = ["max_slide_speed_mps", "time_of_max_slide_speed_s", "impact_speed_mps", "slide_distance_m",
                   "max_wave_amplitude_m", "x_of_max_wave_amplitude_m", "time_of_max_wave_amplitude_s",
                   "max_wave_height_m", "max_wave_height_gauge", "max_runup_m", "runup_status", "time_of_max_runup_s",
-                  "max_water_speed_mps", "max_density_error", "fluid_particles_inside_slide"]
+                  "max_water_speed_mps", "max_density_error", "fluid_particles_inside_slide", "simulated_time_s",
+                  "stop_reason"]
 # summary column -> key of landsurge.screening.equations.screen_scene's result
 SCREEN_COLUMNS = {
     "screen_P": "P",
@@ -87,6 +88,9 @@ COLUMN_MEANINGS = {
     "compile_time_s": ("numba compilation / cache loading time", "s"),
     "wall_time_s": ("wall-clock time of the case in its worker: build, run, files and plots", "s"),
     "numba_threads": ("numba threads the case ran with (workers x threads <= cores)", "-"),
+    "simulated_time_s": ("the time the run reached: t_end_s, or where its answer was known (time.stop: "
+                         "answer_known)", "s"),
+    "stop_reason": ("why the run ended there (with time.stop: answer_known, the criteria met or still open)", ""),
     "max_slide_speed_mps": ("largest slide speed", "m/s"),
     "time_of_max_slide_speed_s": ("time of the largest slide speed", "s"),
     "impact_speed_mps": ("slide speed when it first touches the water", "m/s"),
