@@ -118,3 +118,13 @@ def test_a_runup_that_stays_high_has_passed_once_it_held_as_long_as_it_rose():
     assert w.runup_rise_time() == 4.0
     assert stops.index(True) == 9  # 9 - 5 = 4
     assert w.summary(20.0, 9.0)["answer_criteria_met_s"]["runup_receded"] == 9.0
+
+
+def test_the_report_says_where_the_run_ended_and_whether_its_answer_was_known():
+    from landsurge.reports.case import _ended_note, _stop_clause
+
+    known = {"stop": "answer_known", "answer_known": True, "simulated_time_s": 33.95}
+    open_ = {"stop": "answer_known", "answer_known": False, "simulated_time_s": 60.0}
+    assert _ended_note(known) == ", answer at 34.0 s" and "answer was known" in _stop_clause(known)
+    assert _ended_note(open_) == ", answer not known" and "before its answer was known" in _stop_clause(open_)
+    assert _ended_note({"stop": "t_end"}) == "" == _stop_clause({})

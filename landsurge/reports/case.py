@@ -397,6 +397,16 @@ def _title_page(case):
     return draw
 
 
+def _ended_note(s) -> str:
+    """After the end time of a run that stops when its answer is known: where it ended, and whether the answer
+    was known there (summary.json's stop_reason gives the criteria)."""
+    if s.get("stop") != "answer_known":
+        return ""
+    if s.get("answer_known"):
+        return f", answer at {fmt(_get(s, 'simulated_time_s'), 's')}"
+    return ", answer not known"
+
+
 def _stop_clause(s) -> str:
     """Why the run ended where it did, for a run that stops when its answer is known (time.stop: answer_known);
     the inputs page's resolution table gives the whole reason."""
@@ -483,9 +493,8 @@ def _resolution_rows(case):
     rows = [["Particle spacing dx / h", f"{fmt(dx, 'm')} / {fmt(_get(s, 'h_m'), 'm')}"],
              ["Water particles / wall particles", f"{s.get('n_fluid_particles', 'n/a')} / "
                                                   f"{s.get('n_wall_particles', 'n/a')}"],
-             ["End time / output interval", f"{fmt(sc.time.t_end_s, 's')} / {fmt(sc.time.output_interval_s, 's')}"]]
-    if s.get("stop_reason"):
-        rows.append(["Run ended at / why", f"{fmt(_get(s, 'simulated_time_s'), 's')}: {s['stop_reason']}"])
+             ["End time / output interval", f"{fmt(sc.time.t_end_s, 's')}{_ended_note(s)} / "
+                                             f"{fmt(sc.time.output_interval_s, 's')}"]]
     rows.append(["Time step taken", f"{fmt(_get(s, 'dt_min_s'), 's')} to {fmt(_get(s, 'dt_max_s'), 's')}"])
     if sc.output.snapshot_times_s:
         rows.append(["Snapshot times", ", ".join(fmt(t) for t in sc.output.snapshot_times_s) + " s"])
