@@ -4,7 +4,7 @@ import numpy as np
 from matplotlib.path import Path as MplPath
 
 from landsurge.sph import layout as L
-from landsurge.sph.checks import count_fluid_in_cells, count_fluid_in_polygon
+from landsurge.sph.checks import count_fluid_in_cells, count_fluid_in_cells_and_polygon, count_fluid_in_polygon
 
 
 def particles(rng, n):
@@ -49,3 +49,48 @@ def test_fluid_in_polygon_equals_matplotlib_contains_points():
         assert expected > 100
         assert count_fluid_in_polygon(fields, kind, np.ascontiguousarray(px), np.ascontiguousarray(pz)) == expected
     assert count_fluid_in_polygon(fields, kind, np.array([0.0, 1.0]), np.array([0.0, 1.0])) == 0
+
+
+def test_one_pass_counts_are_the_two_separate_counts():
+    """The valley step's fused check counts what the ground-cell and polygon checks count one by one."""
+    rng = np.random.default_rng(13)
+    fields, kind = particles(rng, 20000)
+    fields[L.F_X, :3] = np.nan
+    cells = rng.random((37, 23)) < 0.4
+    a = np.linspace(0.0, 2.0 * np.pi, 23, endpoint=False)
+    r = np.where(np.arange(a.size) % 2 == 0, 4.0, 1.5)
+    px, pz = np.ascontiguousarray(5.0 + r * np.cos(a)), np.ascontiguousarray(3.0 + 0.8 * r * np.sin(a))
+    below, inside = count_fluid_in_cells_and_polygon(fields, kind, cells, -0.7, -1.3, 0.31, px, pz)
+    assert below == count_fluid_in_cells(fields, kind, cells, -0.7, -1.3, 0.31) > 100
+    assert inside == count_fluid_in_polygon(fields, kind, px, pz) > 100
+    assert count_fluid_in_cells_and_polygon(fields, kind, cells, -0.7, -1.3, 0.31, px[:2], pz[:2])[1] == 0
+
+
+def test_neighbour_counts_equal_the_kd_tree_counts():
+    """Oracle: scipy's cKDTree.query_ball_point(return_length=True), which the connected-water mask used
+    before; on exact lattices (pairs at exactly the radius, where a cell index can round up), jittered ones
+    and scattered droplets, at several spacings and offsets."""
+    from scipy.spatial import cKDTree
+
+    from landsurge.sph.diagnostics import neighbour_counts
+
+    rng = np.random.default_rng(14)
+    compared = 0
+    for trial in range(120):
+        sp = [1.0, 0.05, 0.01, 0.3, 0.1, 2.0][trial % 6]
+        nx, nz = rng.integers(5, 60), rng.integers(3, 30)
+        x = (np.repeat(np.arange(nx), nz) + 0.5) * sp + 3.7 * trial * sp
+        z = (np.tile(np.arange(nz), nx) + 0.5) * sp - 1.3
+        jitter = [0.0, 1e-3, 0.2, 1e-12][trial % 4] if trial % 3 else 0.0
+        x = x + jitter * sp * rng.standard_normal(x.size)
+        z = z + jitter * sp * rng.standard_normal(z.size)
+        if trial % 5 == 0:
+            x = np.concatenate([x, rng.uniform(x.min(), x.max(), 50)])
+            z = np.concatenate([z, rng.uniform(z.min(), z.max() + 5 * sp, 50)])
+        pts = np.column_stack([x, z])
+        expected = cKDTree(pts).query_ball_point(pts, 2.0 * sp, return_length=True)
+        got = np.empty(x.size, dtype=np.int64)
+        neighbour_counts(x, z, 2.0 * sp, got)
+        np.testing.assert_array_equal(got, expected)
+        compared += x.size
+    assert compared > 50000

@@ -263,3 +263,23 @@ def test_energy_budget_closes_on_a_curved_wet_profile(kind):
     # gravity's work is the loss of potential energy of the centre of mass (within the table's interpolation)
     drop = body.mass_kg * G * (body.mass_centre_height(2.0) - body.mass_centre_height(dyn.position_m))
     assert math.isclose(w["work_gravity_J"], drop, rel_tol=1e-3)
+
+
+def test_load_table_fills_where_the_slide_goes_and_interpolates_as_numpy():
+    """Oracle: numpy.interp over every column of the fully evaluated table, at grid points, between them, at
+    and beyond both ends; the table evaluates only the blocks asked for."""
+    path = GroundPath([(0, 60), (50, 20), (90, 0), (150, 0), (200, 40)], 30.0)
+    body = SlideBody(SlideShape.wedge(20.0, 6.0, 0.3), path, kind="soil", density_kgm3=2200.0, water_level_m=30.0,
+                     water_density_kgm3=1000.0, gravity_mps2=G)
+    lazy = LoadsTable(body, 0.0, path.length_m - 20.0, 0.5)
+    lazy(3.0)
+    assert lazy._filled.sum() == 1  # one block of the table so far
+    full = LoadsTable(body, 0.0, path.length_m - 20.0, 0.5).table
+    rng = np.random.default_rng(4)
+    grid = lazy.s
+    queries = np.concatenate([rng.uniform(-3.0, path.length_m, 400), grid[::5], [grid[0], grid[-1], grid[-1] + 2.0]])
+    for q in queries:
+        got = lazy(float(q))
+        for name in LoadsTable.FIELDS:
+            assert getattr(got, name) == float(np.interp(q, grid, full[name])), (name, q)
+    assert got.mass_kg == body.mass_kg

@@ -71,6 +71,41 @@ def _path_piece(s, start_s, length_m):
     return k, sc - start_s[k]
 
 
+@njit(cache=True, inline="always")
+def _soil_point(xi, eta, s, start_s, x0, z0, phi0, cos0, sin0, curv, length_m, window):
+    """World (x, z) of one soil-slide material point (xi, eta) with the rear at path position s (see
+    :func:`soil_points`); cos0, sin0: cos and sin of each piece's start angle phi0."""
+    sp = s + xi
+    k, u = _path_piece(sp, start_s, length_m)
+    kap = curv[k]
+    phi = phi0[k] + kap * u
+    sin_phi = math.sin(phi)
+    cos_phi = math.cos(phi)
+    if kap == 0.0:
+        bx = x0[k] + u * cos0[k]
+        bz = z0[k] + u * sin0[k]
+    else:
+        bx = x0[k] + (sin_phi - sin0[k]) / kap
+        bz = z0[k] + (cos0[k] - cos_phi) / kap
+    kp, up = _path_piece(sp + 0.5 * window, start_s, length_m)
+    km, um = _path_piece(sp - 0.5 * window, start_s, length_m)
+    kappa = ((phi0[kp] + curv[kp] * up) - (phi0[km] + curv[km] * um)) / window
+    root = math.sqrt(max(1.0 - 2.0 * kappa * eta, 0.0))
+    eta_world = 2.0 * eta / (1.0 + root)
+    return bx + eta_world * -sin_phi, bz + eta_world * cos_phi
+
+
+@njit(cache=True)
+def _start_angles(phi0):
+    """cos and sin of each path piece's start angle (math's, as the per-point formula calls them)."""
+    cos0 = np.empty(phi0.size)
+    sin0 = np.empty(phi0.size)
+    for k in range(phi0.size):
+        cos0[k] = math.cos(phi0[k])
+        sin0[k] = math.sin(phi0[k])
+    return cos0, sin0
+
+
 @njit(cache=True)
 def soil_points(xi, eta, s, start_s, x0, z0, phi0, curv, length_m, window, out_x, out_z):
     """World (x, z) of soil-slide material points (xi[i], eta[i]) with the rear at path position s[i] (flat
@@ -81,25 +116,43 @@ def soil_points(xi, eta, s, start_s, x0, z0, phi0, curv, length_m, window, out_x
     The point lies along the ground normal n = (-sin phi, cos phi), phi = phi0 + kappa u, at the height
     eta' that keeps the material area, eta = eta' - kappa eta'^2 / 2, i.e. eta' = 2 eta / (1 + sqrt(1 - 2
     kappa eta)) (the area element of normal-offset coordinates is (1 - kappa eta') d xi d eta'), with kappa
-    the curvature averaged over the window (the slide's thickness): (phi(s + w/2) - phi(s - w/2)) / w."""
+    the curvature averaged over the window (the slide's thickness): (phi(s + w/2) - phi(s - w/2)) / w.
+    sin(phi0 + kappa u) is sin phi, so each point costs two sines and cosines."""
+    cos0, sin0 = _start_angles(phi0)
     for i in range(xi.size):
-        sp = s[i] + xi[i]
-        k, u = _path_piece(sp, start_s, length_m)
-        kap = curv[k]
-        if kap == 0.0:
-            bx = x0[k] + u * math.cos(phi0[k])
-            bz = z0[k] + u * math.sin(phi0[k])
-        else:
-            bx = x0[k] + (math.sin(phi0[k] + kap * u) - math.sin(phi0[k])) / kap
-            bz = z0[k] + (math.cos(phi0[k]) - math.cos(phi0[k] + kap * u)) / kap
-        phi = phi0[k] + kap * u
-        kp, up = _path_piece(sp + 0.5 * window, start_s, length_m)
-        km, um = _path_piece(sp - 0.5 * window, start_s, length_m)
-        kappa = ((phi0[kp] + curv[kp] * up) - (phi0[km] + curv[km] * um)) / window
-        root = math.sqrt(max(1.0 - 2.0 * kappa * eta[i], 0.0))
-        eta_world = 2.0 * eta[i] / (1.0 + root)
-        out_x[i] = bx + eta_world * -math.sin(phi)
-        out_z[i] = bz + eta_world * math.cos(phi)
+        out_x[i], out_z[i] = _soil_point(xi[i], eta[i], s[i], start_s, x0, z0, phi0, cos0, sin0, curv, length_m,
+                                         window)
+
+
+@njit(cache=True)
+def soil_velocity_factors(xi, eta, s, ds, start_s, x0, z0, phi0, curv, length_m, window, out):
+    """X, dX/ds and d2X/ds2 of soil-slide material points by central differences over s - ds, s, s + ds
+    (:meth:`SlideBody.velocity_factors`, the same arithmetic as its numpy form): rows of ``out`` are x, z,
+    dx/ds, dz/ds, d2x/ds2, d2z/ds2."""
+    cos0, sin0 = _start_angles(phi0)
+    two_ds = 2 * ds
+    ds2 = ds * ds
+    for i in range(xi.size):
+        xm, zm = _soil_point(xi[i], eta[i], s - ds, start_s, x0, z0, phi0, cos0, sin0, curv, length_m, window)
+        xc, zc = _soil_point(xi[i], eta[i], s, start_s, x0, z0, phi0, cos0, sin0, curv, length_m, window)
+        xp, zp = _soil_point(xi[i], eta[i], s + ds, start_s, x0, z0, phi0, cos0, sin0, curv, length_m, window)
+        out[0, i] = xc
+        out[1, i] = zc
+        out[2, i] = (xp - xm) / two_ds
+        out[3, i] = (zp - zm) / two_ds
+        out[4, i] = (xp - 2 * xc + xm) / ds2
+        out[5, i] = (zp - 2 * zc + zm) / ds2
+
+
+@njit(cache=True)
+def path_normals(s, xi, start_s, phi0, curv, length_m, nx, nz):
+    """Unit ground normal (-sin phi, cos phi) of the path at s + xi[k], phi = phi0 + kappa u on its piece
+    (GroundPath.normal, the same arithmetic per point)."""
+    for k in range(xi.size):
+        kk, u = _path_piece(s + xi[k], start_s, length_m)
+        phi = phi0[kk] + curv[kk] * u
+        nx[k] = -math.sin(phi)
+        nz[k] = math.cos(phi)
 
 
 @dataclass(frozen=True)
@@ -226,12 +279,19 @@ class SlideBody:
         if self.kind == "rigid":
             xr, zr, tx, tz, nx, nz = self.frame(s)
             return xr + xi * tx + eta * nx, zr + xi * tz + eta * nz
+        path = self.path
+        if np.ndim(s) == 0 and xi.ndim == 1 and eta.shape == xi.shape:  # one position: no broadcasting
+            out_x = np.empty(xi.size)
+            out_z = np.empty(xi.size)
+            soil_points(np.ascontiguousarray(xi), np.ascontiguousarray(eta), np.full(xi.size, float(s)),
+                        path.piece_start_s, path.piece_x0, path.piece_z0, path.piece_phi0, path.piece_curvature,
+                        path.length_m, self._curvature_window, out_x, out_z)
+            return out_x, out_z
         xi_b, eta_b, s_b = np.broadcast_arrays(xi, eta, np.asarray(s, dtype=float))
         shape = xi_b.shape
         xi_f, eta_f, s_f = (np.ascontiguousarray(a, dtype=np.float64).ravel() for a in (xi_b, eta_b, s_b))
         out_x = np.empty(xi_f.size)
         out_z = np.empty(xi_f.size)
-        path = self.path
         soil_points(xi_f, eta_f, s_f, path.piece_start_s, path.piece_x0, path.piece_z0, path.piece_phi0,
                     path.piece_curvature, path.length_m, self._curvature_window, out_x, out_z)
         if not shape:
@@ -254,11 +314,37 @@ class SlideBody:
             xm, zm = self.place(xi, eta, s - ds)
             x0, z0 = self.place(xi, eta, s)
             xp, zp = self.place(xi, eta, s + ds)
-        else:  # the three positions in one call (the same arithmetic per point, a third of the Python per step)
-            x3, z3 = self.place(xi, eta, np.array([s - ds, s, s + ds])[:, None])
-            (xm, x0, xp), (zm, z0, zp) = x3, z3
-        return (x0, z0, (xp - xm) / (2 * ds), (zp - zm) / (2 * ds),
-                (xp - 2 * x0 + xm) / (ds * ds), (zp - 2 * z0 + zm) / (ds * ds))
+            return (x0, z0, (xp - xm) / (2 * ds), (zp - zm) / (2 * ds),
+                    (xp - 2 * x0 + xm) / (ds * ds), (zp - 2 * z0 + zm) / (ds * ds))
+        # the three positions and their differences in one compiled call (the same arithmetic per point)
+        xi = np.ascontiguousarray(xi, dtype=np.float64)
+        out = np.empty((6, xi.size))
+        self.velocity_factors_into(xi.ravel(), np.ascontiguousarray(eta, dtype=np.float64).ravel(), s, out, ds)
+        return tuple(row.reshape(xi.shape) for row in out)
+
+    def velocity_factors_into(self, xi, eta, s, out, ds=None):
+        """:meth:`velocity_factors` of flat float64 arrays xi, eta into the rows of ``out`` (6 x n): x, z,
+        dx/ds, dz/ds, d2x/ds2, d2z/ds2 (a run's per-step call, without new arrays for the soil slide)."""
+        ds = ds or 1e-4 * max(self.length_m, 1e-3)
+        if self.kind == "rigid":
+            for row, values in zip(out, self.velocity_factors(xi, eta, s, ds)):
+                row[:] = values
+            return out
+        path = self.path
+        soil_velocity_factors(xi, eta, float(s), float(ds), path.piece_start_s, path.piece_x0, path.piece_z0,
+                              path.piece_phi0, path.piece_curvature, path.length_m, self._curvature_window, out)
+        return out
+
+    def base_normals_into(self, xi, s, nx, nz):
+        """Unit ground normal under material points xi at s into nx, nz: the rigid block's base normal, or for
+        the soil slide the path's normal at s + xi."""
+        if self.kind == "rigid":
+            _, _, _, _, bx, bz = self.frame(s)
+            nx[:] = bx
+            nz[:] = bz
+            return
+        path = self.path
+        path_normals(float(s), xi, path.piece_start_s, path.piece_phi0, path.piece_curvature, path.length_m, nx, nz)
 
     def outline(self, s, samples_per_edge: int = 8):
         """World polygon of the slide at s (counter-clockwise), edges subdivided for the soil slide."""

@@ -28,6 +28,7 @@ from landsurge.scenes.slide import make_body, make_path
 from landsurge.sph import layout as L
 from landsurge.sph.layout import S_PISTON_HELD_STEPS, S_PISTON_X, S_PISTON_X_HIGH, S_PISTON_X_LOW
 from landsurge.sph.scheme import DampingZone, PistonAbsorber, build_scheme
+from landsurge.sph.engine import particle_forces, same_particles, set_path_motion
 from landsurge.sph.solver import WaterSolver
 from landsurge.scenes.valley import build_valley_particles
 from landsurge.runs.timing import StageClock
@@ -48,21 +49,73 @@ IMPACT_FLOW_SPEED_FACTOR = 2.0
 
 class LoadsTable:
     """SlideLoads of a body tabulated on a fine grid of s and interpolated linearly (the loads depend on s
-    only: geometry and still-water level), so the equation of motion costs no geometry per step."""
+    only: geometry and still-water level), so the equation of motion costs no geometry per step.
+
+    The grid is filled where the slide goes, in blocks of BLOCK points as it first reaches them: a slide that
+    stops a third of the way down its profile costs a third of the table.  Interpolation is numpy.interp's
+    arithmetic on all columns at once (bracketing pair, slope (f1 - f0) / (s1 - s0), f0 + slope (s - s0), the
+    end values outside the grid), so the loads are those of the full table, to the last digit."""
 
     FIELDS = ("gravity_along_N", "gravity_normal_N", "mass_curvature_kg_per_m", "submerged_area_m2",
               "buoyancy_along_N", "buoyancy_normal_N", "frontal_height_m", "base_uplift_N", "area_m2")
+    BLOCK = 32
 
     def __init__(self, body: SlideBody, s_min: float, s_max: float, ds: float):
         n = max(int(math.ceil((s_max - s_min) / ds)), 1) + 1
         self.s = np.linspace(s_min, s_max, n)
-        rows = [body.loads(float(s)) for s in self.s]
+        self.body = body
         self.mass_kg = body.mass_kg
-        self.table = {name: np.array([getattr(r, name) for r in rows]) for name in self.FIELDS}
+        self._values = np.zeros((n, len(self.FIELDS)))
+        self._filled = np.zeros((n + self.BLOCK - 1) // self.BLOCK, dtype=bool)
+
+    def _fill(self, j: int) -> None:
+        """Evaluate the block of grid points holding point j, if not done yet."""
+        b = j // self.BLOCK
+        if self._filled[b]:
+            return
+        for k in range(b * self.BLOCK, min((b + 1) * self.BLOCK, self.s.size)):
+            row = self.body.loads(float(self.s[k]))
+            self._values[k] = [getattr(row, name) for name in self.FIELDS]
+        self._filled[b] = True
+
+    @property
+    def table(self) -> dict:
+        """Every column over the whole grid (fills what is not filled yet)."""
+        for b in range(self._filled.size):
+            self._fill(b * self.BLOCK)
+        return {name: self._values[:, k].copy() for k, name in enumerate(self.FIELDS)}
+
+    def values_at(self, s: float) -> np.ndarray:
+        """The FIELDS columns interpolated at s, as numpy.interp computes each of them."""
+        grid = self.s
+        n = grid.size
+        if math.isnan(s):
+            return np.full(len(self.FIELDS), math.nan)
+        j = int(np.searchsorted(grid, s, side="right")) - 1
+        if j < 0:
+            self._fill(0)
+            return self._values[0].copy()
+        if j >= n - 1:
+            self._fill(n - 1)
+            return self._values[n - 1].copy()
+        self._fill(j)
+        self._fill(j + 1)
+        f0 = self._values[j]
+        if grid[j] == s:
+            return f0.copy()
+        f1 = self._values[j + 1]
+        slope = (f1 - f0) / (grid[j + 1] - grid[j])
+        out = slope * (s - grid[j]) + f0
+        bad = np.isnan(out)
+        if bad.any():  # numpy.interp's fallbacks: from the other end, then the flat value
+            other = slope * (s - grid[j + 1]) + f1
+            out = np.where(bad, other, out)
+            out = np.where(np.isnan(out) & (f0 == f1), f0, out)
+        return out
 
     def __call__(self, s: float) -> SlideLoads:
-        values = {name: float(np.interp(s, self.s, col)) for name, col in self.table.items()}
-        return SlideLoads(mass_kg=self.mass_kg, **values)
+        v = self.values_at(float(s)).tolist()
+        return SlideLoads(mass_kg=self.mass_kg, **dict(zip(self.FIELDS, v)))
 
 
 def make_dynamics(scene: Scene, body: SlideBody, path: GroundPath, loads_step_m: float):
@@ -238,8 +291,14 @@ class CoupledLandslide:
             self.max_path_s = self.path.length_m - self.body.length_m
             self.n_slide = int(np.count_nonzero(p.body == L.SLIDE_BODY))
             self.stopped_at_profile_end = False
-            self._slide_index = self.solver.body_particles(L.SLIDE_BODY)
+            self._slide_index = np.ascontiguousarray(self.solver.body_particles(L.SLIDE_BODY), dtype=np.int64)
             self._slide_pids = self.solver.pid[self._slide_index].copy()
+            self.slide_xi = np.ascontiguousarray(self.slide_xi, dtype=np.float64)
+            self.slide_eta = np.ascontiguousarray(self.slide_eta, dtype=np.float64)
+            # per-step buffers: the placement's factors, the particles' forces, the ground normals
+            self._factor_rows = np.zeros((6, self.n_slide))
+            self._particle_force = (np.zeros(self.n_slide), np.zeros(self.n_slide))
+            self._normals = (np.zeros(self.n_slide), np.zeros(self.n_slide))
             self.place_slide()
 
     # ------------------------------------------------------------------ one step
@@ -251,33 +310,31 @@ class CoupledLandslide:
     def slide_index(self):
         """Array positions of the slide's particles (pid order): kept from the last step, and found again only
         when something re-sorted the arrays since (a step does, and so does ``refresh_pressure``)."""
-        if not np.array_equal(self.solver.pid[self._slide_index], self._slide_pids):
-            self._slide_index = self.solver.body_particles(L.SLIDE_BODY)
+        if not same_particles(self.solver.pid, self._slide_index, self._slide_pids):
+            self._slide_index = np.ascontiguousarray(self.solver.body_particles(L.SLIDE_BODY), dtype=np.int64)
         return self._slide_index
 
     def place_slide(self):
+        """The slide's particles at the body's position, with their velocities and accelerations (compiled:
+        the factors X, dX/ds, d2X/ds2 of each particle, then the chain rule), before a step."""
         d = self.dynamics
-        x, z, vx, vz, ax, az, fx, fz = self.slide_kinematics(d.position_m, d.speed_mps, d.acceleration_mps2)
-        self.solver.set_wall_motion(L.SLIDE_BODY, x, z, vx, vz, ax, az, index=self.slide_index())
-        self._factors = (fx, fz)
-        return x, z
+        f = self._factor_rows
+        self.body.velocity_factors_into(self.slide_xi, self.slide_eta, d.position_m, f)
+        set_path_motion(self.solver.fields, self.slide_index(), f, float(d.speed_mps), float(d.acceleration_mps2))
+        return f[0], f[1]
 
     def slide_normals(self, s):
         """Unit ground normal under each slide particle (rigid: the body's base normal)."""
-        if self.body.kind == "rigid":
-            _, _, _, _, nx, nz = self.body.frame(s)
-            return np.full(self.n_slide, nx), np.full(self.n_slide, nz)
-        return self.path.normal(s + self.slide_xi)
+        nx, nz = self._normals
+        self.body.base_normals_into(self.slide_xi, s, nx, nz)
+        return nx, nz
 
     def fluid_force_on_slide(self, s):
         """(Q_along, Q_normal, Fx, Fz): generalised fluid force along the path and along the ground normal,
-        and the resultant, from the last step's rates (N per metre width)."""
-        sv = self.solver
-        idx = self.slide_index()
-        m = sv.fields[L.F_MASS, idx]
-        fx_i = m * sv.rates[L.R_AX, idx]
-        fz_i = m * sv.rates[L.R_AY, idx]
-        dxs, dzs = self._factors
+        and the resultant, from the last step's rates (N per metre width); dX/ds from the last placement."""
+        fx_i, fz_i = self._particle_force
+        particle_forces(self.solver.fields, self.solver.rates, self.slide_index(), fx_i, fz_i)
+        dxs, dzs = self._factor_rows[2], self._factor_rows[3]
         nx, nz = self.slide_normals(s)
         return (float(np.dot(fx_i, dxs) + np.dot(fz_i, dzs)), float(np.dot(fx_i, nx) + np.dot(fz_i, nz)),
                 float(fx_i.sum()), float(fz_i.sum()))

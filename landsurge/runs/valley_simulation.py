@@ -18,7 +18,8 @@ from landsurge.output.files import atomic_path, atomic_write_text, write_timeser
 from landsurge.scenes.schema import Scene
 from landsurge.runs.simulation import DIAGNOSTIC_COLUMNS, Simulation, SpecifiedTimes, TimeInterval
 from landsurge.sph import layout as L
-from landsurge.sph.checks import count_fluid_in_cells, count_fluid_in_polygon
+from landsurge.sph.checks import count_fluid_in_cells, count_fluid_in_cells_and_polygon, count_fluid_in_polygon
+from landsurge.sph.diagnostics import neighbour_counts
 from landsurge.runs.wave_records import DEFINITION as WAVE_HEIGHT_DEFINITION
 from landsurge.runs.wave_records import PEAK_AT_END_FRACTION, RUNUP_STATUS, highest_wave
 
@@ -41,8 +42,9 @@ def connected_mask(x, z, spacing):
     """Particles of the water body: at least SURFACE_MIN_NEIGHBOURS fluid particles within 2 spacings."""
     if x.size == 0:
         return np.zeros(0, dtype=bool)
-    pts = np.column_stack([x, z])
-    counts = cKDTree(pts).query_ball_point(pts, 2.0 * spacing, return_length=True)
+    counts = np.empty(x.size, dtype=np.int64)
+    neighbour_counts(np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(z, dtype=np.float64),
+                     2.0 * spacing, counts)
     return counts >= SURFACE_MIN_NEIGHBOURS
 
 
@@ -331,12 +333,25 @@ class ValleySimulation(Simulation):
         """The leak checks after each advance (each step with a slide, each output without): water below the
         ground, and with a slide water inside it, and the slide's extremes."""
         track = self.track
-        below = self.count_below_ground()
+        if self.model.body is not None and self._ground_cells is not None:
+            below, inside = self._count_leaks()
+        else:
+            below, inside = self.count_below_ground(), None
         if below and track["first_below"] is None:
             track["first_below"] = self.solver.time_s
         track["below"] = max(track["below"], below)
         if self.model.body is not None:
-            self._track_slide(track)
+            self._track_slide(track, inside)
+
+    def _count_leaks(self) -> tuple[int, int]:
+        """(fluid below the ground, fluid inside the slide) in one compiled pass: the counts of
+        :meth:`count_below_ground` and :meth:`count_inside_slide`."""
+        ox, oz = self.model.body.outline(self.model.dynamics.position_m, 32)
+        s = self.solver
+        below, inside = count_fluid_in_cells_and_polygon(
+            s.fields, s.kind, self._ground_cells, self._cell_origin[0], self._cell_origin[1], self.particles.spacing,
+            np.ascontiguousarray(ox, dtype=np.float64), np.ascontiguousarray(oz, dtype=np.float64))
+        return int(below), int(inside)
 
     def _run_summary(self) -> dict:
         m, track = self.model, self.track
@@ -380,7 +395,7 @@ class ValleySimulation(Simulation):
         _, oz = self.model.body.outline(self.model.dynamics.position_m, 8)
         return float(np.min(oz)) <= self.level
 
-    def _track_slide(self, track):
+    def _track_slide(self, track, inside=None):
         d = self.model.dynamics
         speed = abs(d.speed_mps)
         if speed > track["max_speed"]:
@@ -389,7 +404,8 @@ class ValleySimulation(Simulation):
         track["max_distance"] = max(track["max_distance"], d.position_m - self.scene.slide.start_s_m)
         if track["impact_speed"] is None and self._slide_touches_water():
             track["impact_speed"], track["impact_time"] = speed, d.time_s
-        inside = self.count_inside_slide()
+        if inside is None:
+            inside = self.count_inside_slide()
         if inside and track["first_inside"] is None:
             track["first_inside"] = d.time_s
         track["inside"] = max(track["inside"], inside)

@@ -112,3 +112,55 @@ def max_fluid_speed(fields, kind):
             if v2 > best:
                 best = v2
     return math.sqrt(best)
+
+
+@njit(cache=True)
+def neighbour_counts(x, z, radius, out):
+    """out[i] = the points j (i itself included) with (x_i - x_j)^2 + (z_i - z_j)^2 <= radius^2, found through
+    square cells a little wider than ``radius`` (the 3 x 3 cells around a point then hold every point within
+    radius, also one exactly at it whose cell index rounds up): the count scipy's
+    cKDTree.query_ball_point(..., return_length=True) returns, the same squared distance compared with the same
+    bound, in a tenth of its time."""
+    n = x.size
+    if n == 0:
+        return
+    r2 = radius * radius
+    radius = radius * (1.0 + 1e-6)
+    x0 = x[0]
+    z0 = z[0]
+    x1 = x[0]
+    z1 = z[0]
+    for i in range(n):
+        x0 = min(x0, x[i])
+        x1 = max(x1, x[i])
+        z0 = min(z0, z[i])
+        z1 = max(z1, z[i])
+    ncx = int((x1 - x0) / radius) + 1
+    ncz = int((z1 - z0) / radius) + 1
+    cell = np.empty(n, dtype=np.int64)
+    start = np.zeros(ncx * ncz + 1, dtype=np.int64)
+    for i in range(n):
+        c = min(int((x[i] - x0) / radius), ncx - 1) * ncz + min(int((z[i] - z0) / radius), ncz - 1)
+        cell[i] = c
+        start[c + 1] += 1
+    for c in range(ncx * ncz):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    members = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        members[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    for i in range(n):
+        cx = cell[i] // ncz
+        cz = cell[i] % ncz
+        count = 0
+        for a in range(max(cx - 1, 0), min(cx + 2, ncx)):
+            for b in range(max(cz - 1, 0), min(cz + 2, ncz)):
+                c = a * ncz + b
+                for k in range(start[c], start[c + 1]):
+                    j = members[k]
+                    dx = x[i] - x[j]
+                    dz = z[i] - z[j]
+                    if dx * dx + dz * dz <= r2:
+                        count += 1
+        out[i] = count

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from landsurge.sph.layout import (DIFF_ANTUONO, FLUID, F_DRY, F_MASS, F_RHO, F_VX, F_VY, F_X, F_XL, F_Y, F_YL,
+from landsurge.sph.layout import (DIFF_ANTUONO, FLUID, F_AXW, F_AYW, F_DRY, F_MASS, F_RHO, F_VX, F_VY, F_X, F_XL, F_Y, F_YL,
                                   N_SORTED_FIELDS, N_SORTED_FIELDS_GRADIENTS, N_STEP_FIELDS, O_CELL_REACH, O_DIFFUSION,
                                   O_NCX, O_NCY, O_REINIT, O_REINIT_EVERY, O_VISCOSITY, P_C0, P_CELL, P_CFL, P_DAMP_RATE,
                                   P_DT_FIXED, P_DT_MAX, P_H, P_NU, P_PISTON_GAIN, P_RHO0, P_SKIN, P_XMAX, P_XMIN,
@@ -292,6 +292,56 @@ def run_steps(fields, kind, body, pid, rates, pack, sort_scratch, int_scratch, w
             scalars[S_STATUS] = STATUS_DENSITY
             break
     return taken
+
+
+@njit(cache=True)
+def set_body_rows(fields, idx, x, y, vx, vy, ax, ay):
+    """A moving body's wall particles idx[k] <- position, velocity and acceleration k (one call per step
+    instead of six indexed assignments)."""
+    for k in range(idx.size):
+        i = idx[k]
+        fields[F_X, i] = x[k]
+        fields[F_Y, i] = y[k]
+        fields[F_VX, i] = vx[k]
+        fields[F_VY, i] = vy[k]
+        fields[F_AXW, i] = ax[k]
+        fields[F_AYW, i] = ay[k]
+
+
+@njit(cache=True)
+def same_particles(pid, idx, pids):
+    """True when the array positions idx still hold the particles pids (no sort moved them since)."""
+    if idx.size != pids.size:
+        return False
+    for k in range(idx.size):
+        if idx[k] < 0 or idx[k] >= pid.size or pid[idx[k]] != pids[k]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def set_path_motion(fields, idx, factors, v, a):
+    """Wall particles idx[k] of a body moving along a path at speed v and acceleration a: position X_k, velocity
+    (dX/ds)_k v and acceleration (dX/ds)_k a + (d2X/ds2)_k v^2, from ``factors`` rows x, z, dx/ds, dz/ds,
+    d2x/ds2, d2z/ds2 (the chain rule of X(s(t)); Adami et al. 2012 eq. 27 reads the acceleration)."""
+    for k in range(idx.size):
+        i = idx[k]
+        fields[F_X, i] = factors[0, k]
+        fields[F_Y, i] = factors[1, k]
+        fields[F_VX, i] = factors[2, k] * v
+        fields[F_VY, i] = factors[3, k] * v
+        fields[F_AXW, i] = factors[2, k] * a + factors[4, k] * v * v
+        fields[F_AYW, i] = factors[3, k] * a + factors[5, k] * v * v
+
+
+@njit(cache=True)
+def particle_forces(fields, rates, idx, fx, fz):
+    """F_k = m a of the particles idx[k] from the last step's rates (the fluid's force on each wall particle)."""
+    for k in range(idx.size):
+        i = idx[k]
+        m = fields[F_MASS, i]
+        fx[k] = m * rates[R_AX, i]
+        fz[k] = m * rates[R_AY, i]
 
 
 @njit(cache=True)
