@@ -283,3 +283,24 @@ def test_load_table_fills_where_the_slide_goes_and_interpolates_as_numpy():
         for name in LoadsTable.FIELDS:
             assert getattr(got, name) == float(np.interp(q, grid, full[name])), (name, q)
     assert got.mass_kg == body.mass_kg
+
+
+def test_compiled_base_normals_are_the_path_normals():
+    """Oracle: GroundPath.normal (numpy) at s + xi for the soil slide, the base normal of the frame for the
+    rigid one, to the last bit (the water's force on the slide is resolved along them every step)."""
+    path = GroundPath([(0, 60), (50, 20), (90, 0), (150, 0), (200, 40)], 30.0)
+    rng = np.random.default_rng(6)
+    xi = rng.uniform(0.0, 20.0, 300)
+    for kind in ("soil", "rigid"):
+        body = SlideBody(SlideShape.wedge(20.0, 6.0, 0.3), path, kind=kind, density_kgm3=2200.0, water_level_m=30.0,
+                         water_density_kgm3=1000.0, gravity_mps2=G)
+        nx, nz = np.empty(xi.size), np.empty(xi.size)
+        for s in np.concatenate([rng.uniform(-2.0, path.length_m, 200), [0.0, path.length_m - 20.0]]):
+            body.base_normals_into(xi, float(s), nx, nz)
+            if kind == "soil":
+                want = path.normal(s + xi)
+            else:
+                frame = body.frame(float(s))
+                want = (np.full(xi.size, frame[4]), np.full(xi.size, frame[5]))
+            np.testing.assert_array_equal(nx, want[0])
+            np.testing.assert_array_equal(nz, want[1])
