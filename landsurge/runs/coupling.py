@@ -314,17 +314,18 @@ class CoupledLandslide:
             self._slide_index = np.ascontiguousarray(self.solver.body_particles(L.SLIDE_BODY), dtype=np.int64)
         return self._slide_index
 
-    def place_slide(self):
+    def place_slide(self) -> None:
         """The slide's particles at the body's position, with their velocities and accelerations (compiled:
-        the factors X, dX/ds, d2X/ds2 of each particle, then the chain rule), before a step."""
+        the factors X, dX/ds, d2X/ds2 of each particle into a buffer kept for the step's force, then the chain
+        rule), before a step."""
         d = self.dynamics
         f = self._factor_rows
         self.body.velocity_factors_into(self.slide_xi, self.slide_eta, d.position_m, f)
         set_path_motion(self.solver.fields, self.slide_index(), f, float(d.speed_mps), float(d.acceleration_mps2))
-        return f[0], f[1]
 
     def slide_normals(self, s):
-        """Unit ground normal under each slide particle (rigid: the body's base normal)."""
+        """Unit ground normal under each slide particle (rigid: the body's base normal), in buffers reused every
+        step."""
         nx, nz = self._normals
         self.body.base_normals_into(self.slide_xi, s, nx, nz)
         return nx, nz

@@ -14,17 +14,17 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from landsurge.sph.layout import (DIFF_ANTUONO, FLUID, F_AXW, F_AYW, F_DRY, F_MASS, F_RHO, F_VX, F_VY, F_X, F_XL, F_Y, F_YL,
-                                  N_SORTED_FIELDS, N_SORTED_FIELDS_GRADIENTS, N_STEP_FIELDS, O_CELL_REACH, O_DIFFUSION,
-                                  O_NCX, O_NCY, O_REINIT, O_REINIT_EVERY, O_VISCOSITY, P_C0, P_CELL, P_CFL, P_DAMP_RATE,
-                                  P_DT_FIXED, P_DT_MAX, P_H, P_NU, P_PISTON_GAIN, P_RHO0, P_SKIN, P_XMAX, P_XMIN,
-                                  P_YMAX, P_YMIN, REINIT_NONE, REMOVED, R_AX, R_AY, R_VISC_DT, STATUS_DENSITY,
-                                  STATUS_DT_COLLAPSE, STATUS_NONFINITE, S_DRY_WALLS, S_DT, S_DT_CAPPED_STEPS,
-                                  S_DT_FIRST, S_DT_MAX_SEEN, S_DT_MIN, S_LIST_BUILDS, S_LIST_NEEDED, S_LIST_VALID,
-                                  S_MAX_DENSITY_DEVIATION, S_MAX_DENSITY_ERROR, S_MAX_DENSITY_ERROR_PARTICLE,
-                                  S_MAX_DENSITY_ERROR_TIME, S_MAX_DENSITY_ERROR_X, S_MAX_DENSITY_ERROR_Y, S_N_ACTIVE,
-                                  S_REMOVED, S_STATUS, S_STATUS_PARTICLE, S_STEP, S_TIME, VISC_LAMINAR,
-                                  VISC_LAMINAR_ARTIFICIAL)
+from landsurge.sph.layout import (DIFF_ANTUONO, FLUID, F_AXW, F_AYW, F_DRY, F_MASS, F_RHO, F_VX, F_VY, F_X, F_XL, F_Y,
+                                  F_YL, N_SORTED_FIELDS, N_SORTED_FIELDS_GRADIENTS, N_STEP_FIELDS, O_CELL_REACH,
+                                  O_DIFFUSION, O_NCX, O_NCY, O_REINIT, O_REINIT_EVERY, O_VISCOSITY, P_C0, P_CELL,
+                                  P_CFL, P_DAMP_RATE, P_DT_FIXED, P_DT_MAX, P_H, P_NU, P_PISTON_GAIN, P_RHO0, P_SKIN,
+                                  P_XMAX, P_XMIN, P_YMAX, P_YMIN, REINIT_NONE, REMOVED, R_AX, R_AY, R_VISC_DT,
+                                  STATUS_DENSITY, STATUS_DT_COLLAPSE, STATUS_NONFINITE, S_DRY_WALLS, S_DT,
+                                  S_DT_CAPPED_STEPS, S_DT_FIRST, S_DT_MAX_SEEN, S_DT_MIN, S_LIST_BUILDS,
+                                  S_LIST_NEEDED, S_LIST_VALID, S_MAX_DENSITY_DEVIATION, S_MAX_DENSITY_ERROR,
+                                  S_MAX_DENSITY_ERROR_PARTICLE, S_MAX_DENSITY_ERROR_TIME, S_MAX_DENSITY_ERROR_X,
+                                  S_MAX_DENSITY_ERROR_Y, S_N_ACTIVE, S_REMOVED, S_STATUS, S_STATUS_PARTICLE, S_STEP,
+                                  S_TIME, VISC_LAMINAR, VISC_LAMINAR_ARTIFICIAL)
 from landsurge.sph.absorbers import damp_velocities, piston_velocity
 from landsurge.sph.cells import build_neighbour_list, permute_ints, permute_rows, sort_by_cell_into
 from landsurge.sph.corrections import reinitialise_density
@@ -292,20 +292,6 @@ def run_steps(fields, kind, body, pid, rates, pack, sort_scratch, int_scratch, w
             scalars[S_STATUS] = STATUS_DENSITY
             break
     return taken
-
-
-@njit(cache=True)
-def set_body_rows(fields, idx, x, y, vx, vy, ax, ay):
-    """A moving body's wall particles idx[k] <- position, velocity and acceleration k (one call per step
-    instead of six indexed assignments)."""
-    for k in range(idx.size):
-        i = idx[k]
-        fields[F_X, i] = x[k]
-        fields[F_Y, i] = y[k]
-        fields[F_VX, i] = vx[k]
-        fields[F_VY, i] = vy[k]
-        fields[F_AXW, i] = ax[k]
-        fields[F_AYW, i] = ay[k]
 
 
 @njit(cache=True)

@@ -2,7 +2,9 @@
 
 A landslide (or any moving wall) plugs in through :meth:`WaterSolver.set_wall_motion` (positions,
 velocities and accelerations of a body's wall particles, set before a step) and
-:meth:`WaterSolver.body_forces` (the fluid force on each body after the step).
+:meth:`WaterSolver.body_forces` (the fluid force on each body after the step); a run's slide sets its
+particles' motion and reads their forces through the compiled :func:`landsurge.sph.engine.set_path_motion` and
+:func:`landsurge.sph.engine.particle_forces` instead, one call each per step.
 """
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ from landsurge.sph.layout import (N_SCALARS, S_DT, S_LIST_BUILDS, S_LIST_NEEDED,
                                   S_MAX_DENSITY_ERROR_X, S_MAX_DENSITY_ERROR_Y, S_REMOVED, S_STATUS, S_STATUS_PARTICLE,
                                   S_STEP, S_TIME)
 from landsurge.sph.absorbers import reset_piston_wave
-from landsurge.sph.engine import body_forces, run_steps, set_body_rows
+from landsurge.sph.engine import body_forces, run_steps
 from landsurge.sph.rates import evaluate
 
 
@@ -152,11 +154,6 @@ class WaterSolver:
         """Set a moving body's wall particles before the next step; values in increasing particle-id order.
         ``index``: :meth:`body_particles` of this body, if already known since the last step."""
         idx = self.body_particles(body_id) if index is None else index
-        values = (x, y, vx, vy, ax, ay)
-        if all(isinstance(v, np.ndarray) and v.dtype == np.float64 and v.shape == idx.shape for v in values):
-            set_body_rows(self.fields, np.ascontiguousarray(idx, dtype=np.int64),
-                          *(np.ascontiguousarray(v) for v in values))
-            return
         for row, values in ((L.F_X, x), (L.F_Y, y), (L.F_VX, vx), (L.F_VY, vy), (L.F_AXW, ax), (L.F_AYW, ay)):
             self.fields[row, idx] = np.broadcast_to(np.asarray(values, dtype=np.float64), (idx.size,))
 
