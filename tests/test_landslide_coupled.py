@@ -165,7 +165,8 @@ def test_slide_particles_move_with_the_body():
     # velocities are dX/ds v: finite differences of the placement
     v = m.dynamics.speed_mps
     x2, z2 = m.body.place(m.slide_xi, m.slide_eta, m.dynamics.position_m + 1e-6)
-    _, _, vx, vz, _, _, _, _ = m.slide_kinematics(m.dynamics.position_m, v, 0.0)
+    m.place_slide()  # what the run sets before the next step
+    vx, vz = sv.fields[L.F_VX, idx], sv.fields[L.F_VY, idx]
     assert np.allclose(vx, (x2 - x) / 1e-6 * v, atol=1e-4 * max(v, 1e-3))
     assert np.allclose(vz, (z2 - z) / 1e-6 * v, atol=1e-4 * max(v, 1e-3))
 

@@ -302,11 +302,6 @@ class CoupledLandslide:
             self.place_slide()
 
     # ------------------------------------------------------------------ one step
-    def slide_kinematics(self, s, v, a):
-        """World positions, velocities and accelerations of the slide particles (pid order)."""
-        x, z, fx, fz, gx, gz = self.body.velocity_factors(self.slide_xi, self.slide_eta, s)
-        return x, z, fx * v, fz * v, fx * a + gx * v * v, fz * a + gz * v * v, fx, fz
-
     def slide_index(self):
         """Array positions of the slide's particles (pid order): kept from the last step, and found again only
         when something re-sorted the arrays since (a step does, and so does ``refresh_pressure``)."""
