@@ -295,7 +295,7 @@ def _scene_for_target(scene_file, overrides, scene, target, measure):
     from landsurge.scenes.schema import SceneError
 
     try:
-        choice = level_for_target(scene_kind(scene), target, measure)
+        choice = level_for_target(scene_kind(scene), target, measure, scene.solver.model_dump(mode="json"))
     except FidelityError as err:
         raise SceneError(str(err)) from None
     depth, thickness = scene_lengths(scene)

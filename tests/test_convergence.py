@@ -83,6 +83,51 @@ def test_bound_against_the_finest_level_covers_a_first_order_error(monkeypatch):
         assert row["f_error_bound"] <= 1.3 * true
 
 
+def test_a_result_whose_changes_do_not_halve_gets_no_bound_and_a_lower_bound_where_monotone(monkeypatch):
+    """For f = 30 - 10 dx^0.15 (order 0.15: each halving of dx changes f by 0.9 times the change before), the
+    finest level's last change is far below its true error (which is 10 * 0.125^0.15 = 7.3, against a last change
+    of 0.7): no bound is quoted, the result is marked not converged, and each coarser level's difference from the
+    finest level is quoted as what it is, a lower bound of its true error.  The presets then say 'at least' at the
+    measured levels and 'unknown' at the finest level and beyond; a target cannot be met in it.  The lower bound needs
+    the last two changes to have one sign, and a coarser level on the other side of the finest level from the trend."""
+    dxs = [1.0, 0.5, 0.25, 0.125]
+    levels = [{"status": "ok", "level": 1.0 / dx, "f": 30.0 - 10.0 * dx ** 0.15, "g": 12.0 - 2.0 * dx}
+              for dx in dxs]
+    rows, summaries = analyse(levels, [_measure("f"), _measure("g")])
+    by_key = {m["key"]: m for m in summaries}
+    assert by_key["f"]["reference_kind"] == "finest" and "do not halve" in by_key["f"]["not_converged"]
+    assert "not_converged" not in by_key["g"] and by_key["g"]["reference_kind"] == "richardson"
+    assert not any("f_error_bound" in row for row in rows)
+    for row, dx in zip(rows[:-1], dxs):
+        true = 10.0 * dx ** 0.15 / 30.0
+        assert row["f_error_lower"] == pytest.approx(abs(row["f_error"]))
+        assert row["f_error_lower"] < true        # a lower bound
+    assert "f_error_lower" not in rows[-1]
+    data = {"scene": "synthetic", "measures": summaries, "levels": rows}
+    monkeypatch.setattr(fidelity, "reference_data", lambda kind, solver=None: data)
+    at = {lv: next(e for e in fidelity.expected_errors("slide", lv) if e["key"] == "f") for lv in (1.0, 4.0, 8.0, 16.0)}
+    assert at[1.0]["qualifier"] == ">=" and at[1.0]["error"] == pytest.approx(rows[0]["f_error_lower"])
+    assert at[4.0]["qualifier"] == ">=" and at[4.0]["error"] == pytest.approx(rows[2]["f_error_lower"])
+    assert by_key["f"]["trend"] == 1 and at[4.0]["direction"] == "low"    # f rises as dx shrinks: the coarse are low
+    assert fidelity.format_error(at[4.0]).startswith("at least ") and " % low (not converged" in \
+        fidelity.format_error(at[4.0])
+    for lv in (8.0, 16.0):
+        assert math.isnan(at[lv]["error"]) and fidelity.format_error(at[lv]).startswith("unknown (not converged")
+    assert fidelity.level_for_target("slide", 0.5)["measures"] == ["g"]
+    with pytest.raises(fidelity.FidelityError, match="does not know its error.*do not halve"):
+        fidelity.level_for_target("slide", 0.5, "f")
+    # last two changes of opposite signs: no lower bound either
+    osc = [{"status": "ok", "level": 1.0 / dx, "f": v} for dx, v in zip(dxs, (19.8, 23.2, 23.9, 23.0))]
+    rows, summaries = analyse(osc, [_measure("f")])
+    assert summaries[0]["not_converged"] and not any("f_error_lower" in row or "f_error_bound" in row for row in rows)
+    # a coarse level on the far side of the finest level from the trend (15.0 > 14.7, while the trend rises) has no
+    # lower bound; those below it have theirs
+    dip = [{"status": "ok", "level": 1.0 / dx, "f": v} for dx, v in zip(dxs, (15.0, 11.9, 13.4, 14.7))]
+    rows, summaries = analyse(dip, [_measure("f")])
+    assert summaries[0]["not_converged"] and "f_error_lower" not in rows[0]
+    assert rows[1]["f_error_lower"] == pytest.approx(2.8 / 14.7) and rows[2]["f_error_lower"] == pytest.approx(1.3 / 14.7)
+
+
 # ----------------------------------------------------------------------------- the command on a small tank
 def test_convergence_study_on_a_still_tank_writes_table_and_reuses_levels(tmp_path):
     over = ["time.t_end_s=0.15", "output.snapshot_interval_s=null", "time.output_interval_s=0.01"]
@@ -146,7 +191,7 @@ def test_interpolated_expected_error_and_target_choice(monkeypatch):
     data = {"scene": "synthetic", "measures": [{"key": "a", "label": "a", "reference_kind": "richardson"}],
             "levels": [{"level": 0.25, "a_error": 0.16}, {"level": 0.5, "a_error": 0.04},
                        {"level": 1.0, "a_error": 0.01}, {"level": 2.0, "a_error": 0.0025}]}
-    monkeypatch.setattr(fidelity, "reference_data", lambda kind: data)
+    monkeypatch.setattr(fidelity, "reference_data", lambda kind, solver=None: data)
     e = fidelity.expected_errors("slide", 0.5 * math.sqrt(2.0))[0]     # half-way in log r: geometric mean
     assert e["qualifier"] == "~" and e["error"] == pytest.approx(0.02)
     assert fidelity.expected_errors("slide", 0.1)[0]["qualifier"] == ">="
@@ -163,7 +208,8 @@ def test_shipped_convergence_data_answers_a_target_consistently():
     if data is None:
         pytest.fail("landsurge/data/convergence/reservoir_landslide.json is not shipped")
     rows = sorted(data["levels"], key=lambda r: r["level"])
-    keys = [m["key"] for m in data["measures"] if not m.get("invalid_reason")]  # a bound has no known error
+    # a cut-off or not converged result has no known error
+    keys = [m["key"] for m in data["measures"] if not m.get("invalid_reason") and not m.get("not_converged")]
     worst = [max(abs(r[f"{k}_error"]) for k in keys) for r in rows if all(
         r.get(f"{k}_error") is not None for k in keys)]
     target = sorted(worst)[len(worst) // 2] * 1.01
@@ -221,7 +267,7 @@ def test_solver_differences_compare_with_the_settings_the_study_ran_with(monkeyp
 
     data = copy.deepcopy(fidelity.reference_data("tank"))
     assert data["solver"]["density_diffusion"]["name"] == "antuono"
-    monkeypatch.setattr(fidelity, "reference_data", lambda kind: data)
+    monkeypatch.setattr(fidelity, "reference_data", lambda kind, solver=None: data)
     scene = load_scene(study_path("dam_break_zhou"))
     assert fidelity.solver_differences(scene) == []
     data["solver"]["density_diffusion"]["name"] = "fourtakas"
@@ -238,3 +284,44 @@ def test_solver_differences_compare_with_the_settings_the_study_ran_with(monkeyp
     del data["solver"]
     assert fidelity.solver_differences(scene) == [
         "all settings (the study's convergence.json does not record its solver)"]
+
+
+def test_a_run_reads_the_study_measured_with_its_own_solver(monkeypatch, tmp_path):
+    """Where the reference study is also shipped run with another preset (``<study>.<preset>.json``), a run with
+    that preset's solver reads its errors and has no caution; the default's run reads the default's study; a run
+    matching neither reads the default's and is told how it differs."""
+    import copy
+
+    base = fidelity.reference_data("tank")
+    default = copy.deepcopy(base)
+    fast = copy.deepcopy(base)
+    fast["overrides"] = ["preset=fast"]
+    fast["solver"] = load_scene(study_path("dam_break_zhou"), ["preset=fast"]).solver.model_dump(mode="json")
+    for row in fast["levels"]:
+        for m in fast["measures"]:
+            if row.get(f"{m['key']}_error") is not None:
+                row[f"{m['key']}_error"] = 0.5     # a value neither study has, to see which one is read
+    files = []
+    for name, data in (("dam_break_zhou.json", default), ("dam_break_zhou.fast.json", fast)):
+        path = tmp_path / name
+        path.write_text(json.dumps(data))
+        files.append(path)
+    monkeypatch.setattr(fidelity, "_reference_files", lambda kind: files)
+    plain = load_scene(study_path("dam_break_zhou"))
+    quick = load_scene(study_path("dam_break_zhou"), ["preset=fast"])
+    assert fidelity.reference_data("tank") == default
+    assert fidelity.reference_data("tank", plain.solver.model_dump(mode="json")) == default
+    assert fidelity.reference_data("tank", quick.solver.model_dump(mode="json")) == fast
+    assert fidelity.solver_differences(plain) == [] and fidelity.solver_differences(quick) == []
+    level = fidelity.scene_level(quick)
+    errors = fidelity.expected_errors("tank", level, solver=quick.solver.model_dump(mode="json"))
+    assert {e["error"] for e in errors if math.isfinite(e["error"])} == {0.5}
+    assert {e["study"] for e in errors} == {"dam_break_zhou (preset=fast)"}
+    text = " ".join(fidelity.accuracy_lines(quick, {"run_time_s": 10.0}))
+    assert "convergence study of dam_break_zhou (preset=fast)" in text and "Caution" not in text
+    assert "Caution" not in " ".join(fidelity.accuracy_lines(plain, {"run_time_s": 10.0}))
+    # neither study's solver: the default's study, with the differences named
+    other = load_scene(study_path("dam_break_zhou"), ["preset=fast", "solver.viscosity.alpha=0.05"])
+    assert fidelity.reference_data("tank", other.solver.model_dump(mode="json")) == default
+    assert "viscosity.alpha (0.05, the study 0.01)" in fidelity.solver_differences(other)
+    assert any(d.startswith("integrator.name ('verlet'") for d in fidelity.solver_differences(other))

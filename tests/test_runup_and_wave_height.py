@@ -150,8 +150,8 @@ def test_still_water_runs_up_nowhere():
 
 def test_a_cut_off_run_up_has_no_expected_error(monkeypatch):
     """A convergence study whose run-ups were cut off (overtopped or still rising) does not quote an error for
-    them: the differences between bounds are not an error.  The shipped reservoir study ran on the former, lower
-    bank and is marked so."""
+    them: the differences between bounds are not an error.  The shipped reservoir study runs on the raised bank
+    to its answer: none of its levels is cut off, so its run-up is not marked so."""
     from landsurge.scenes import fidelity
     from landsurge.workflows.convergence import VALLEY_MEASURES, analyse
 
@@ -163,15 +163,16 @@ def test_a_cut_off_run_up_has_no_expected_error(monkeypatch):
     assert "dx = 8 m: the water went over" in by_key["max_runup_m"]["invalid_reason"]
     assert "invalid_reason" not in by_key["max_wave_amplitude_m"]
     data = {"scene": "synthetic", "measures": measures, "levels": levels}
-    monkeypatch.setattr(fidelity, "reference_data", lambda kind: data)
+    monkeypatch.setattr(fidelity, "reference_data", lambda kind, solver=None: data)
     runup = next(e for e in fidelity.expected_errors("slide", 1.0) if e["key"] == "max_runup_m")
     assert math.isnan(runup["error"]) and "lower bounds" in fidelity.format_error(runup)
     assert "max_runup_m" not in fidelity.level_for_target("slide", 1.0)["measures"]
     with pytest.raises(fidelity.FidelityError, match="does not know its error"):
         fidelity.level_for_target("slide", 1.0, "max_runup_m")
     monkeypatch.undo()
-    shipped = {m["key"]: m for m in fidelity.reference_data("slide")["measures"]}
-    assert "former far bank" in shipped["max_runup_m"]["invalid_reason"]
+    shipped = fidelity.reference_data("slide")
+    assert "invalid_reason" not in {m["key"]: m for m in shipped["measures"]}["max_runup_m"]
+    assert not any(row.get("max_runup_m_cut_off") for row in shipped["levels"])
 
 
 def test_the_batch_report_marks_an_overtopped_run_up_as_a_lower_bound(tmp_path):

@@ -146,7 +146,7 @@ def time_to_solution(presets=("draft", "standard"), studies=("dam_break_zhou", "
                                plots=False)
             wall = time.perf_counter() - start
             s = result.summary
-            errs = expected_errors(scene_kind(scene), scene_level(scene))
+            errs = expected_errors(scene_kind(scene), scene_level(scene), solver=scene.solver.model_dump(mode="json"))
             rows.append({"study": study, "preset": preset, "dx_m": scene.resolution.dx_m,
                          "fluid_particles": s.get("n_fluid_particles"), "steps": s.get("n_steps"),
                          "simulated_time_s": s.get("simulated_time_s"), "run_time_s": s.get("run_time_s"),

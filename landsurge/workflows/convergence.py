@@ -6,7 +6,11 @@ against the experiment where there is one (the Zhou dam break: Buchner's P1 and 
 0.5 s; Martin & Moyce's Table 2), otherwise against the Richardson extrapolation of the three finest levels
 where the results converge monotonically with a plausible order (0.5-4), otherwise against the finest level,
 whose own error is then bounded by its last change (and a coarser level's by its difference from the finest
-level plus that bound: the ``*_error_bound`` columns, which the presets quote).  The observed order of each
+level plus that bound: the ``*_error_bound`` columns, which the presets quote).  That bound holds for a result
+converging at first order or better; where its last change is more than half the change before it, the result is
+marked ``not_converged`` and no bound is quoted (where its last two changes have one sign, a coarser level below the
+finest level in that direction differs from the limit by at least its difference from the finest level: a lower
+bound of its error, the ``*_error_lower`` columns).  The observed order of each
 result is p = ln(|f_(k-1) - f_(k-2)| / |f_k - f_(k-1)|) / ln 2 for each consecutive triple (Roache 1998,
 "Verification and Validation in Computational Science and Engineering", eqs. 5.4.1 and 5.4.3; Richardson
 1911): f_exact ~ f_k + (f_k - f_(k-1)) / (2^p - 1).
@@ -146,6 +150,29 @@ def richardson(values: list[float], ratio: float = 2.0) -> tuple[Optional[float]
     return values[-1] + (values[-1] - values[-2]) / (ratio ** p - 1.0), p
 
 
+def _not_converging(values: list[float]) -> Optional[str]:
+    """Why the finest levels do not converge at first order or better (the last change more than half the one
+    before it: the finest level's last change then does not bound its own error), else None (also with fewer
+    than three finite values, where there is nothing to compare)."""
+    vals = [v for v in values if math.isfinite(v)]
+    if len(vals) < 3:
+        return None
+    d_prev, d_last = vals[-2] - vals[-3], vals[-1] - vals[-2]
+    if abs(d_last) <= 0.5 * abs(d_prev):
+        return None
+    return (f"not converged at these levels: the last two changes, {d_prev:+.3g} and {d_last:+.3g}, do not halve "
+            "as a first-order convergence would, so the finest level's last change does not bound its error")
+
+
+def _trend(values: list[float]) -> int:
+    """+1 or -1 where the last two changes of the finite values have that sign, else 0."""
+    vals = [v for v in values if math.isfinite(v)]
+    if len(vals) < 3:
+        return 0
+    d_prev, d_last = vals[-2] - vals[-3], vals[-1] - vals[-2]
+    return int(math.copysign(1, d_last)) if d_prev * d_last > 0 else 0
+
+
 def analyse(levels: list[dict], measures: list[ConvergenceMeasure]) -> tuple[list[dict], list[dict]]:
     """Fill each level's errors; return (levels, per-measure summaries)."""
     done = [lv for lv in levels if lv.get("status") == "ok"]
@@ -169,8 +196,21 @@ def analyse(levels: list[dict], measures: list[ConvergenceMeasure]) -> tuple[lis
                 lv[f"{m.key}_error"] = (v - ref) / abs(ref) if ref else math.nan
         # with the finest level as reference, its own error is unknown: bound it by the last change; every
         # coarser level's error is then at most its difference from the finest level plus that bound (the
-        # triangle inequality), which for a first-order convergence is the true error to leading order
-        if kind == "finest" and len(done) >= 2:
+        # triangle inequality), which for a first-order convergence is the true error to leading order.  Where
+        # the last change is more than half the change before it, the levels are not converging at first order
+        # and the last change bounds nothing: the result is marked not converged.  Where its last two changes
+        # have one sign, its limit (if it has one) lies beyond the finest level in that direction, so a coarser
+        # level on the other side of the finest level is at least its difference from it away from the limit:
+        # that difference is a lower bound of its error
+        not_converged = kind == "finest" and _not_converging(vals)
+        if not_converged:
+            entry_reason = not_converged
+            trend = _trend(vals)
+            for lv in done[:-1]:
+                err = lv[f"{m.key}_error"]
+                if trend and math.isfinite(err) and err * trend < 0:
+                    lv[f"{m.key}_error_lower"] = abs(err)
+        elif kind == "finest" and len(done) >= 2:
             last, prev = vals[-1], vals[-2]
             if math.isfinite(last) and math.isfinite(prev) and last:
                 bound = abs(last - prev) / abs(last)
@@ -185,6 +225,9 @@ def analyse(levels: list[dict], measures: list[ConvergenceMeasure]) -> tuple[lis
         entry = {"key": m.key, "label": m.label, "unit": m.unit, "reference": ref, "reference_kind": kind,
                  "reference_label": label, "richardson": extrap, "observed_order": p,
                  "orders_by_triple": orders, "values": vals}
+        if not_converged:
+            entry["not_converged"] = entry_reason
+            entry["trend"] = trend   # +1: rising as dx shrinks, so the coarser levels' lower bounds are 'low'
         cut = [f"dx = {lv['dx_m']:g} m: {lv[m.key + '_cut_off']}" for lv in done if lv.get(f"{m.key}_cut_off")]
         if cut:  # a bound is not a value: its differences between levels are not its error
             entry["invalid_reason"] = "not a converged quantity at these levels; " + "; ".join(cut)
@@ -294,7 +337,7 @@ def level_table(result: dict) -> pd.DataFrame:
             "n_steps", "run_time_s", "compile_time_s", "ns_per_particle_step", "max_density_error",
             "fluid_particles_inside_slide", "fluid_particles_below_ground", "threads", "status", "reused"]
     for k in keys:
-        cols += [k, f"{k}_error", f"{k}_error_bound"]
+        cols += [k, f"{k}_error", f"{k}_error_bound", f"{k}_error_lower"]
     frame = pd.DataFrame(result["levels"])
     for c in cols:
         if c not in frame:
@@ -353,8 +396,12 @@ def markdown(result: dict) -> str:
             err = lv.get(f"{m['key']}_error")
             bound = lv.get(f"{m['key']}_error_bound")
             e = f"{100 * err:+.1f} %" if err is not None and math.isfinite(err) else "-"
+            lower = lv.get(f"{m['key']}_error_lower")
             if m["reference_kind"] == "finest" and bound is not None:
                 e = f"(< {100 * bound:.2g} %)" if not err else f"{e} (< {100 * bound:.2g} %)"
+            elif m.get("not_converged"):
+                e = f"{e} (> {100 * lower:.2g} %)" if lower is not None else \
+                    ("(not converged)" if not err else f"{e} (not converged)")
             cells.append(f"{_fmt(lv.get(m['key']), 4)} / {e}")
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "| result | reference | observed order (finest triple) | orders by triple (coarse to fine) |",
@@ -366,7 +413,12 @@ def markdown(result: dict) -> str:
     lines += ["", "Errors are relative, (value - reference) / |reference|; '-' in an order: the differences change "
               "sign or do not shrink (not in the asymptotic range). Against the finest level, (< x %) is the bound "
               "the presets quote: the finest level's last change, plus, for a coarser level, its difference from "
-              "the finest level."]
+              "the finest level; (> x %), for a result whose changes do not halve from one level to the next (not "
+              "converged at these levels) but whose last two changes have one sign, is a coarser level's "
+              "difference from the finest level, a lower bound of its error."]
+    for m in ms:
+        if m.get("not_converged"):
+            lines += ["", f"{m['label']}: {m['not_converged']}."]
     return "\n".join(lines) + "\n"
 
 
@@ -404,10 +456,14 @@ def plot_convergence(result: dict, path: Path) -> None:
         ax.grid(alpha=0.3)
     ax = axes[1, 0]
     for k, m in enumerate(ms):
-        err = np.array([abs(lv.get(f"{m['key']}_error", np.nan)) for lv in levels], dtype=float)
+        # a result that does not converge: only its lower bounds (where it has them) are errors it is known to have
+        col = f"{m['key']}_error_lower" if m.get("not_converged") else f"{m['key']}_error"
+        err = np.array([abs(lv.get(col, np.nan)) for lv in levels], dtype=float)
         ok = np.isfinite(err) & (err > 0)
         if ok.any():
-            ax.loglog(dx[ok], 100 * err[ok], "o-", color=f"C{k}", label=f"{m['label']} (vs {m['reference_kind']})")
+            what = "vs finest, not converged: at least this" if m.get("not_converged") else f"vs {m['reference_kind']}"
+            ax.loglog(dx[ok], 100 * err[ok], "o--" if m.get("not_converged") else "o-", color=f"C{k}",
+                      label=f"{m['label']} ({what})")
     if dx.size >= 2:
         ref = np.array([dx.max(), dx.min()])
         for p, ls in ((1, ":"), (2, "-.")):
@@ -444,6 +500,7 @@ def plot_convergence(result: dict, path: Path) -> None:
                    + ("" if m["richardson"] is not None or m["reference_kind"] == "experiment"
                       else " (outside 0.5-4: not used)")) if m["observed_order"] is not None
                   else f"{m['label']}: no order (not monotone)" for m in ms]
+        orders += [f"{m['label']}: not converged (changes do not halve)" for m in ms if m.get("not_converged")]
         axes[1, 2].text(0.0, 1.0, "\n".join(["levels"] + rows + ["", "observed order (finest triple)"] + orders),
                         va="top", fontsize=8, transform=axes[1, 2].transAxes, family="monospace", wrap=True)
     fig.suptitle(f"Convergence of {result['scene']}: {len(result['levels'])} levels, dx halved each level", fontsize=11)

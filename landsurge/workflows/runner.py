@@ -143,9 +143,12 @@ def annotate_resolution(scene: Scene, out_dir, summary: dict) -> dict:
     summary["water_depth_over_dx"] = depth / dx
     summary["slide_thickness_over_dx"] = None if thickness is None else thickness / dx
     summary["expected_errors"] = {e["key"]: {"error": e["error"], "qualifier": e["qualifier"],
-                                             "against": e["reference_kind"], "study": e["study"]}
+                                             "against": e["reference_kind"], "study": e["study"],
+                                             **({"not_converged": e["not_converged"], "direction": e["direction"]}
+                                                if e.get("not_converged") else {})}
                                   for e in expected_errors(scene_kind(scene), level,
-                                                           scene.slide.mode if scene.slide is not None else None)}
+                                                           scene.slide.mode if scene.slide is not None else None,
+                                                           scene.solver.model_dump(mode="json"))}
     # the expected errors hold for the solver they were measured with: say where this run's differs
     summary["expected_errors_solver_differences"] = solver_differences(scene) if summary["expected_errors"] else []
     write_summary_json(Path(out_dir) / "summary.json", summary)
