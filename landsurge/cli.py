@@ -117,7 +117,8 @@ def run(scene_file, out_dir, dx_m, t_end_s, assignments, fidelity, target_error,
         click.echo(f"  slide: max speed {fmt('max_slide_speed_mps', 'm/s')} at {fmt('time_of_max_slide_speed_s', 's')}, "
                    f"distance {fmt('slide_distance_m', 'm')}, impact speed {fmt('impact_speed_mps', 'm/s')}; "
                    f"wave: max amplitude {fmt('max_wave_amplitude_m', 'm')} at x = {fmt('x_of_max_wave_amplitude_m', 'm')}, "
-                   f"max height {fmt('max_wave_height_m', 'm')} (one wave, at gauge {s.get('max_wave_height_gauge') or 'n/a'}), "
+                   f"max height {fmt('max_wave_height_m', 'm')} (one wave, at gauge {s.get('max_wave_height_gauge') or 'n/a'}"
+                   f"{_over_slide_note(s, fmt)}), "
                    f"max run-up {fmt('max_runup_m', 'm')}{_runup_note(s)}; "
                    f"fluid inside slide {s['fluid_particles_inside_slide']}, below ground {s['fluid_particles_below_ground']}")
     if s.get("dt_capped_steps"):
@@ -286,6 +287,16 @@ def _runup_note(summary) -> str:
                            "bound; raise the bank)",
              "not_peaked": " (still rising at the end of the run: run longer)"}
     return notes.get(status, "")
+
+
+def _over_slide_note(s, fmt) -> str:
+    """', over the slide's path; beyond it H at G' where the largest wave height is at a gauge the slide passes
+    under (its crest and trough are the slide's passage, not a travelling wave), else ''."""
+    if s.get("max_wave_height_gauge") not in (s.get("wave_gauges_over_slide") or []):
+        return ""
+    far = s.get("max_wave_height_beyond_slide_gauge")
+    return ", over the slide's path; beyond it " + (f"{fmt('max_wave_height_beyond_slide_m', 'm')} at gauge {far}"
+                                                    if far else "no gauge recorded a whole wave")
 
 
 def _scene_for_target(scene_file, overrides, scene, target, measure):

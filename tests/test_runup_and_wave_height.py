@@ -94,7 +94,7 @@ def test_submerged_fraction_never_exceeds_one_and_is_one_under_water():
 
 
 LOW_BANK = ["valley.profile_m=[[0.0, 72.0], [82.42, 42.0], [124.42, 0.0], [164.42, 0.0], [307.96, 58.0]]",
-            "gauges=[{name: G1, x_m: 110.0}, {name: G2, x_m: 170.0}]", "resolution.dx_m=4.0", "time.t_end_s=20.0", "output.snapshot_times_s=[]", "output.animation_frames=0"]
+            "gauges=[{name: G1, x_m: 110.0}, {name: G2, x_m: 170.0}, {name: G3, x_m: 205.0}]", "resolution.dx_m=4.0", "time.t_end_s=20.0", "output.snapshot_times_s=[]", "output.animation_frames=0"]
 
 
 @pytest.fixture(scope="module")
@@ -125,6 +125,62 @@ def test_run_up_over_the_top_of_the_modelled_bank_is_a_lower_bound(low_bank_run)
     first = PdfReader(str(out / "report.pdf")).pages[0].extract_text()
     assert "RUN-UP CUT OFF BY THE END OF THE MODEL" in first and "lower bound" in first
     assert "≥" in first
+
+
+def test_a_gauge_the_slide_passes_under_is_named_and_the_travelling_waves_highest_is_reported(low_bank_run):
+    """The slide enters the water under G1 and runs on under G2: there the crest is the water it pushes ahead and
+    the trough its drawdown as it passes, not a travelling wave.  The summary names the gauges inside the x-range
+    the slide's body swept (checked against its front and centre in slide.csv); G3, beyond it, has not seen a whole
+    wave in these 20 s, so there is no wave beyond the slide to report, and page 1 of the report says so."""
+    import pandas as pd
+
+    scene, out, s = low_bank_run
+    slide = pd.read_csv(out / "slide.csv", comment="#")
+    lo, hi = s["slide_swept_x_m"]
+    assert lo <= slide["centre_x_m"].min() and hi >= slide["front_x_m"].max() - 1e-9
+    assert hi <= slide["front_x_m"].max() + scene.resolution.dx_m   # the body's most downslope point is its front
+    over = s["wave_gauges_over_slide"]
+    assert over == [g.name for g in scene.gauges if lo <= g.x_m <= hi] == ["G1", "G2"]
+    assert s["max_wave_height_gauge"] in over and s["wave_height_by_gauge_m"]["G3"] is None
+    assert s["max_wave_height_beyond_slide_m"] is None and s["max_wave_height_beyond_slide_gauge"] is None
+    pages = PdfReader(str(out / "report.pdf")).pages
+    first = " ".join(pages[0].extract_text().split())
+    assert f"at gauge {s['max_wave_height_gauge']}, over the slide's path" in first
+    # the warnings: on page 1, or, where they do not fit there, on the page after it
+    warned = first if "Warnings (" in first and "on the next page" not in first else \
+        " ".join(pages[1].extract_text().split())
+    assert "is at a gauge the slide passes under" in warned and "no gauge beyond the slide's path recorded" in warned
+
+
+def test_the_wave_beyond_the_slide_gets_its_own_row_warning_and_command_line_note():
+    """With the headline at a gauge the slide passes under and a lower wave beyond it: page 1's key results give the
+    wave beyond the slide a row with the screening's height beside it (not beside the headline), a warning names
+    both, and the command line's note gives the wave beyond; a headline beyond the slide adds none of these."""
+    from types import SimpleNamespace
+
+    from landsurge.cli import _over_slide_note
+    from landsurge.reports.case import _key_rows, _warnings
+
+    waves = {"G1": {"height_m": 42.2, "crest_time_s": 8.6, "trough_time_s": 10.15},
+             "G3": {"height_m": 17.6, "crest_time_s": 16.6, "trough_time_s": 26.65}}
+    s = {"status": "ok", "max_wave_height_m": 42.2, "max_wave_height_gauge": "G1", "highest_wave_by_gauge": waves,
+         "wave_height_by_gauge_m": {"G1": 42.2, "G3": 17.6}, "wave_gauges_over_slide": ["G1"],
+         "max_wave_height_beyond_slide_m": 17.6, "max_wave_height_beyond_slide_gauge": "G3"}
+    case = SimpleNamespace(summary=s, screening={"wave_height_max_m": 8.8}, valley=False, scene=None)
+    rows = {r[0]: r for r in _key_rows(case)}
+    head, far = rows["Maximum wave height (one wave: a crest and the trough after it)"], \
+        rows["Maximum wave height beyond the slide's path"]
+    assert head[1].startswith("42.2") and "at gauge G1, over the slide's path" in head[2] and head[3] == "—"
+    assert far[1].startswith("17.6") and far[2].startswith("at gauge G3: crest t = 16.6")
+    assert far[3].startswith("8.8") and far[4] == "0.50"
+    warning = [w for w in _warnings(case) if "passes under" in w]
+    assert len(warning) == 1 and "42.2 m at gauge G1" in warning[0] and "17.6 m at gauge G3" in warning[0]
+    fmt = lambda key, unit: f"{s[key]:.3g} {unit}"   # noqa: E731 - the command line's format
+    assert _over_slide_note(s, fmt) == ", over the slide's path; beyond it 17.6 m at gauge G3"
+    beyond = {**s, "wave_gauges_over_slide": []}
+    case = SimpleNamespace(summary=beyond, screening={"wave_height_max_m": 8.8}, valley=False, scene=None)
+    assert "Maximum wave height beyond the slide's path" not in {r[0] for r in _key_rows(case)}
+    assert not [w for w in _warnings(case) if "passes under" in w] and _over_slide_note(beyond, fmt) == ""
 
 
 def test_still_water_runs_up_nowhere():

@@ -92,7 +92,13 @@ class _Case:
 def _key_rows(case):
     s, sc = case.summary, case.screening or {}
     gauge = s.get("max_wave_height_gauge")
-    wave = ((s.get("highest_wave_by_gauge") or {}).get(gauge) or {}) if gauge else {}
+    waves = s.get("highest_wave_by_gauge") or {}
+    wave = (waves.get(gauge) or {}) if gauge else {}
+    # the headline's gauge under the slide's path: its wave is the slide's passage, so the travelling waves'
+    # highest (and the screening beside it) gets a row of its own
+    over_note = ", over the slide's path" if gauge and gauge in (s.get("wave_gauges_over_slide") or []) else ""
+    far = s.get("max_wave_height_beyond_slide_gauge")
+    far_wave = (waves.get(far) or {}) if far else {}
 
     def row(label, key, unit, where, screen_key=None, screen_where=""):
         value = _get(s, key)
@@ -112,9 +118,13 @@ def _key_rows(case):
             f"at x = {fmt(_get(s, 'x_of_max_wave_amplitude_m'), 'm')}, t = {t('time_of_max_wave_amplitude_s')}",
             "amplitude_max_m", f" at x = {fmt(_get(sc, 'x_of_max_m'), 'm')}" if _get(sc, "x_of_max_m") else ""),
         row("Maximum wave height (one wave: a crest and the trough after it)", "max_wave_height_m", "m",
-            (f"at gauge {gauge}: crest t = {fmt(wave.get('crest_time_s'), 's')}, trough t = "
+            (f"at gauge {gauge}{over_note}: crest t = {fmt(wave.get('crest_time_s'), 's')}, trough t = "
              f"{fmt(wave.get('trough_time_s'), 's')}") if gauge else "no crest followed by a trough at a gauge",
-            "wave_height_max_m"),
+            None if over_note else "wave_height_max_m"),
+        *([row("Maximum wave height beyond the slide's path", "max_wave_height_beyond_slide_m", "m",
+               (f"at gauge {far}: crest t = {fmt(far_wave.get('crest_time_s'), 's')}, trough t = "
+                f"{fmt(far_wave.get('trough_time_s'), 's')}") if far else "no gauge beyond the slide's path",
+               "wave_height_max_m")] if over_note else []),
         _runup_row(row("Maximum run-up on the far bank", "max_runup_m", "m", f"at t = {t('time_of_max_runup_s')}",
                        "runup_m"), s),
     ]
@@ -240,6 +250,15 @@ def _warnings(case):
     if held > 0:
         out.append(f"The absorbing piston stood at a travel limit in {held} steps (a fixed wall there, which reflects): "
                    "lengthen valley.absorbing_end.damping_length_m, the flat bed it runs on")
+    gauge = s.get("max_wave_height_gauge")
+    if gauge and gauge in (s.get("wave_gauges_over_slide") or []):
+        far, far_h = s.get("max_wave_height_beyond_slide_gauge"), _get(s, "max_wave_height_beyond_slide_m")
+        out.append(f"The largest wave height, {fmt(_get(s, 'max_wave_height_m'), 'm')} at gauge {gauge}, is at a gauge "
+                   "the slide passes under: its crest and trough are the water the slide pushes ahead and draws down "
+                   "as it passes, not a wave that travels; "
+                   + (f"beyond the slide's path the highest wave is {fmt(far_h, 'm')} at gauge {far}" if far else
+                      "no gauge beyond the slide's path recorded a whole wave (a crest and the trough after it): "
+                      "add one farther out or run longer"))
     removed = s.get("fluid_particles_removed") or 0
     if removed > 0:
         out.append(f"{removed} water particle(s) left the domain and were removed")

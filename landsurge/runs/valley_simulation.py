@@ -533,11 +533,32 @@ class ValleySimulation(Simulation):
         heights = {name: d["height_m"] for name, d in detail.items()}
         found = {name: h for name, h in heights.items() if h is not None}
         best = max(found, key=found.get) if found else None
+        # a gauge the slide's body passes under records the water it pushes ahead and draws down as it passes,
+        # not a wave that travels: the highest wave of the other gauges is reported beside the headline
+        swept = self._slide_swept_x()
+        over = [g.name for g in self.scene.gauges if swept is not None and swept[0] <= g.x_m <= swept[1]]
+        beyond = {name: h for name, h in found.items() if name not in over}
+        far = max(beyond, key=beyond.get) if beyond else None
         return {"max_wave_height_m": found[best] if best else None, "max_wave_height_gauge": best,
                 "time_of_max_wave_height_crest_s": detail[best]["crest_time_s"] if best else None,
                 "wave_height_definition": WAVE_HEIGHT_DEFINITION, "wave_height_by_gauge_m": heights,
                 "highest_wave_by_gauge": detail,
-                "elevation_range_by_gauge_m": {name: d["elevation_range_m"] for name, d in detail.items()}}
+                "elevation_range_by_gauge_m": {name: d["elevation_range_m"] for name, d in detail.items()},
+                "slide_swept_x_m": list(swept) if swept is not None else None, "wave_gauges_over_slide": over,
+                "max_wave_height_beyond_slide_m": beyond[far] if far else None,
+                "max_wave_height_beyond_slide_gauge": far}
+
+    def _slide_swept_x(self):
+        """[x_min, x_max] that the slide's body covered during the run: its outline at the start and at the
+        farthest position it reached (the path runs one way in x, so the positions between lie inside); None
+        without a slide."""
+        rows = self.slide_rows
+        if not rows or self.model.body is None:
+            return None
+        start = self.scene.slide.start_s_m
+        farthest = start + max(row["s_m"] for row in rows)
+        xs = np.concatenate([np.asarray(self.model.body.outline(q)[0], dtype=float) for q in (start, farthest)])
+        return float(xs.min()), float(xs.max())
 
     def _runup_status(self, times, runup) -> dict:
         """What max_runup_m is (RUNUP_STATUS): a peak, a lower bound cut off by the end of the modelled bank, a

@@ -55,7 +55,8 @@ RUN_COLUMNS = ["status", "scene_hash", "n_fluid_particles", "dx_m", "run_time_s"
                "wall_time_s", "numba_threads"]
 RESULT_COLUMNS = ["max_slide_speed_mps", "time_of_max_slide_speed_s", "impact_speed_mps", "slide_distance_m",
                   "max_wave_amplitude_m", "x_of_max_wave_amplitude_m", "time_of_max_wave_amplitude_s",
-                  "max_wave_height_m", "max_wave_height_gauge", "max_runup_m", "runup_status", "time_of_max_runup_s",
+                  "max_wave_height_m", "max_wave_height_gauge", "max_wave_height_beyond_slide_m",
+                  "max_wave_height_beyond_slide_gauge", "max_runup_m", "runup_status", "time_of_max_runup_s",
                   "max_water_speed_mps", "max_density_error", "fluid_particles_inside_slide", "simulated_time_s",
                   "stop_reason"]
 # summary column -> key of landsurge.screening.equations.screen_scene's result
@@ -101,6 +102,9 @@ COLUMN_MEANINGS = {
     "max_wave_height_m": ("largest height of one wave at the gauges: a crest and the trough after it (zero "
                           "up-crossing)", "m"),
     "max_wave_height_gauge": ("the gauge of the largest wave height", ""),
+    "max_wave_height_beyond_slide_m": ("largest one-wave height at the gauges the slide does not pass under (at a "
+                                       "gauge it passes under, the crest and trough are the slide's passage)", "m"),
+    "max_wave_height_beyond_slide_gauge": ("the gauge of that height", ""),
     "max_runup_m": ("largest run-up on the far bank above the still level (a lower bound when runup_status is "
                     "overtopped)", "m"),
     "runup_status": ("ok (peaked below the top of the modelled bank), overtopped (the water went over the top of "
