@@ -150,27 +150,31 @@ def richardson(values: list[float], ratio: float = 2.0) -> tuple[Optional[float]
     return values[-1] + (values[-1] - values[-2]) / (ratio ** p - 1.0), p
 
 
+def _last_changes(values: list[float]) -> Optional[tuple[float, float]]:
+    """The last two changes (d_prev, d_last) of the finite values, coarse to fine; None with fewer than three."""
+    vals = [v for v in values if math.isfinite(v)]
+    if len(vals) < 3:
+        return None
+    return vals[-2] - vals[-3], vals[-1] - vals[-2]
+
+
 def _not_converging(values: list[float]) -> Optional[str]:
     """Why the finest levels do not converge at first order or better (the last change more than half the one
     before it: the finest level's last change then does not bound its own error), else None (also with fewer
     than three finite values, where there is nothing to compare)."""
-    vals = [v for v in values if math.isfinite(v)]
-    if len(vals) < 3:
+    changes = _last_changes(values)
+    if changes is None or abs(changes[1]) <= 0.5 * abs(changes[0]):
         return None
-    d_prev, d_last = vals[-2] - vals[-3], vals[-1] - vals[-2]
-    if abs(d_last) <= 0.5 * abs(d_prev):
-        return None
-    return (f"not converged at these levels: the last two changes, {d_prev:+.3g} and {d_last:+.3g}, do not halve "
-            "as a first-order convergence would, so the finest level's last change does not bound its error")
+    return (f"not converged at these levels: the last two changes, {changes[0]:+.3g} and {changes[1]:+.3g}, do not "
+            "halve as a first-order convergence would, so the finest level's last change does not bound its error")
 
 
 def _trend(values: list[float]) -> int:
     """+1 or -1 where the last two changes of the finite values have that sign, else 0."""
-    vals = [v for v in values if math.isfinite(v)]
-    if len(vals) < 3:
+    changes = _last_changes(values)
+    if changes is None or changes[0] * changes[1] <= 0:
         return 0
-    d_prev, d_last = vals[-2] - vals[-3], vals[-1] - vals[-2]
-    return int(math.copysign(1, d_last)) if d_prev * d_last > 0 else 0
+    return int(math.copysign(1, changes[1]))
 
 
 def analyse(levels: list[dict], measures: list[ConvergenceMeasure]) -> tuple[list[dict], list[dict]]:
@@ -204,7 +208,6 @@ def analyse(levels: list[dict], measures: list[ConvergenceMeasure]) -> tuple[lis
         # that difference is a lower bound of its error
         not_converged = kind == "finest" and _not_converging(vals)
         if not_converged:
-            entry_reason = not_converged
             trend = _trend(vals)
             for lv in done[:-1]:
                 err = lv[f"{m.key}_error"]
@@ -226,7 +229,7 @@ def analyse(levels: list[dict], measures: list[ConvergenceMeasure]) -> tuple[lis
                  "reference_label": label, "richardson": extrap, "observed_order": p,
                  "orders_by_triple": orders, "values": vals}
         if not_converged:
-            entry["not_converged"] = entry_reason
+            entry["not_converged"] = not_converged
             entry["trend"] = trend   # +1: rising as dx shrinks, so the coarser levels' lower bounds are 'low'
         cut = [f"dx = {lv['dx_m']:g} m: {lv[m.key + '_cut_off']}" for lv in done if lv.get(f"{m.key}_cut_off")]
         if cut:  # a bound is not a value: its differences between levels are not its error
