@@ -292,7 +292,9 @@ def _runup_note(summary) -> str:
 def _over_slide_note(s, fmt) -> str:
     """', over the slide's path; beyond it H at G' where the largest wave height is at a gauge the slide passes
     under (its crest and trough are the slide's passage, not a travelling wave), else ''."""
-    if s.get("max_wave_height_gauge") not in (s.get("wave_gauges_over_slide") or []):
+    from landsurge.runs.wave_records import headline_wave_over_slide
+
+    if not headline_wave_over_slide(s):
         return ""
     far = s.get("max_wave_height_beyond_slide_gauge")
     return ", over the slide's path; beyond it " + (f"{fmt('max_wave_height_beyond_slide_m', 'm')} at gauge {far}"

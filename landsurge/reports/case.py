@@ -16,7 +16,7 @@ from matplotlib.patches import Rectangle
 from landsurge.reports.landslide_plots import (SPEED_PERCENTILE, _draw_valley, _ground, colorbar_beside,
                                                run_speed_scale, speed_label)
 from landsurge.scenes.schema import Scene
-from landsurge.runs.wave_records import PEAK_AT_END_FRACTION
+from landsurge.runs.wave_records import PEAK_AT_END_FRACTION, headline_wave_over_slide
 from landsurge.reports.animation import write_animation
 from landsurge.runs.timing import stage
 from landsurge.reports.batch_report import TEXT_FIELDS, _input_text, _same_value
@@ -96,7 +96,7 @@ def _key_rows(case):
     wave = (waves.get(gauge) or {}) if gauge else {}
     # the headline's gauge under the slide's path: its wave is the slide's passage, so the travelling waves'
     # highest (and the screening beside it) gets a row of its own
-    over_note = ", over the slide's path" if gauge and gauge in (s.get("wave_gauges_over_slide") or []) else ""
+    over_note = ", over the slide's path" if headline_wave_over_slide(s) else ""
     far = s.get("max_wave_height_beyond_slide_gauge")
     far_wave = (waves.get(far) or {}) if far else {}
 
@@ -250,8 +250,8 @@ def _warnings(case):
     if held > 0:
         out.append(f"The absorbing piston stood at a travel limit in {held} steps (a fixed wall there, which reflects): "
                    "lengthen valley.absorbing_end.damping_length_m, the flat bed it runs on")
-    gauge = s.get("max_wave_height_gauge")
-    if gauge and gauge in (s.get("wave_gauges_over_slide") or []):
+    if headline_wave_over_slide(s):
+        gauge = s["max_wave_height_gauge"]
         far, far_h = s.get("max_wave_height_beyond_slide_gauge"), _get(s, "max_wave_height_beyond_slide_m")
         out.append(f"The largest wave height, {fmt(_get(s, 'max_wave_height_m'), 'm')} at gauge {gauge}, is at a gauge "
                    "the slide passes under: its crest and trough are the water the slide pushes ahead and draws down "

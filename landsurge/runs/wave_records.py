@@ -131,3 +131,11 @@ def highest_wave(time_s, eta_m, spacing_m: float = 0.0) -> dict:
                trough_time_s=best.trough_time_s, complete=best.complete)
     return out
 
+
+
+def headline_wave_over_slide(summary: dict) -> bool:
+    """Whether a run's largest wave height (``max_wave_height_gauge``) is at a gauge the slide passes under
+    (``wave_gauges_over_slide``): its crest and trough are then the slide's passage, not a travelling wave, and
+    ``max_wave_height_beyond_slide_m`` is the travelling waves' highest."""
+    gauge = summary.get("max_wave_height_gauge")
+    return bool(gauge) and gauge in (summary.get("wave_gauges_over_slide") or [])
